@@ -1,0 +1,17 @@
+# One library per service (its algorithms and its bus adapter) and a thin main.
+function(aurora_service name)
+  cmake_parse_arguments(ARG "" "" "SOURCES" ${ARGN})
+  add_library(aurora_${name} STATIC ${ARG_SOURCES})
+  target_link_libraries(aurora_${name} PUBLIC aurora_common)
+  aurora_warnings(aurora_${name})
+  add_executable(aurora-${name} ${name}/main.cc)
+  target_link_libraries(aurora-${name} PRIVATE aurora_${name})
+  aurora_warnings(aurora-${name})
+  install(TARGETS aurora-${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endfunction()
+
+aurora_service(camera SOURCES camera/test_pattern_source.cc camera/camera_service.cc)
+aurora_service(hand SOURCES hand/hand_service.cc)
+aurora_service(tracker SOURCES tracker/frame_sequence_monitor.cc tracker/tracker_service.cc)
+aurora_service(fusion SOURCES fusion/fusion_service.cc)
+aurora_service(planner SOURCES planner/planner_service.cc)
