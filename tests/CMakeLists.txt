@@ -1,1 +1,21 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+# All unit tests in one binary: many small files compile in parallel and link once.
+add_executable(aurora_unit_tests
+  lcmtypes/lcmtypes_roundtrip_test.cc
+  common/bus_test.cc
+  common/config_loader_test.cc
+  config/shipped_configs_test.cc
+  services/camera_service_test.cc
+  services/tracker_service_test.cc
+  services/service_inputs_test.cc
+)
+target_link_libraries(aurora_unit_tests PRIVATE
+  aurora_camera aurora_hand aurora_tracker aurora_fusion aurora_planner
+  GTest::gtest GTest::gmock GTest::gtest_main)
+target_compile_definitions(aurora_unit_tests PRIVATE
+  AURORA_TEST_CONFIG_DIR="${AURORA_CONFIG_DIR}"
+  AURORA_LCMTYPES_DIR="${CMAKE_SOURCE_DIR}/lcmtypes")
+aurora_warnings(aurora_unit_tests)
+gtest_discover_tests(aurora_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -177,19 +177,61 @@ class RuleChecker {
   std::vector<std::string> errors_;
 };
 
-// Adds the known field names to protobuf's "has no field named" message.
-std::string ExplainUnknownField(const std::string& error) {
-  static const std::regex kUnknown("Message type \"([A-Za-z0-9_.]+)\" has no field named");
-  std::smatch m;
-  if (!std::regex_search(error, m, kUnknown)) return error;
-  const pb::Descriptor* d = pb::DescriptorPool::generated_pool()->FindMessageTypeByName(m[1]);
-  if (d == nullptr) return error;
-  std::string names;
-  for (int i = 0; i < d->field_count(); ++i) {
-    if (!names.empty()) names += ", ";
-    names += d->field(i)->name();
+// The enum type of the first field called `name` in `d` or in the messages it holds.
+const pb::EnumDescriptor* FindEnumField(const pb::Descriptor& d, const std::string& name,
+                                        int depth = 0) {
+  if (depth > 8) return nullptr;
+  for (int i = 0; i < d.field_count(); ++i) {
+    const pb::FieldDescriptor& f = *d.field(i);
+    if (f.name() == name && f.enum_type() != nullptr) return f.enum_type();
+    if (f.message_type() != nullptr) {
+      if (const pb::EnumDescriptor* e = FindEnumField(*f.message_type(), name, depth + 1)) return e;
+    }
   }
-  return error + " Known fields: " + names + ".";
+  return nullptr;
+}
+
+// Makes protobuf's parse errors say what is allowed: the known field names for an unknown
+// field; for an unknown enum value, the allowed values and the line the value is on
+// (protobuf reports the token after it, which may be on the next line).
+std::string ExplainParseError(const std::string& error, const std::string& text,
+                              const std::string& source, const pb::Descriptor& root) {
+  static const std::regex kUnknownField("Message type \"([A-Za-z0-9_.]+)\" has no field named");
+  static const std::regex kUnknownEnum(
+      R"re(:(\d+):\d+: Unknown enumeration value of "([^"]+)" for field "([A-Za-z0-9_]+)")re");
+  std::smatch m;
+  if (std::regex_search(error, m, kUnknownField)) {
+    const pb::Descriptor* d = pb::DescriptorPool::generated_pool()->FindMessageTypeByName(m[1]);
+    if (d == nullptr) return error;
+    std::string names;
+    for (int i = 0; i < d->field_count(); ++i) {
+      if (!names.empty()) names += ", ";
+      names += d->field(i)->name();
+    }
+    return error + " Known fields: " + names + ".";
+  }
+  if (std::regex_search(error, m, kUnknownEnum)) {
+    const int reported_line = std::stoi(m[1]);
+    const std::string value = m[2];
+    const std::string field_name = m[3];
+    int line = reported_line;
+    const std::regex on_line("\\b" + field_name + "\\s*:\\s*" + value + "\\b");
+    std::istringstream in(text);
+    std::string l;
+    for (int n = 1; n <= reported_line && std::getline(in, l); ++n) {
+      if (std::regex_search(l, on_line)) line = n;
+    }
+    std::string allowed;
+    if (const pb::EnumDescriptor* e = FindEnumField(root, field_name)) {
+      for (int i = 0; i < e->value_count(); ++i) {
+        if (e->value(i)->number() == 0) continue;
+        allowed += (allowed.empty() ? "" : ", ") + e->value(i)->name();
+      }
+    }
+    return source + ":" + std::to_string(line) + ": unknown value '" + value + "' for field '" +
+           field_name + "'" + (allowed.empty() ? "" : " (one of " + allowed + ")");
+  }
+  return error;
 }
 
 std::string Join(const std::vector<std::string>& lines) {
@@ -239,7 +281,9 @@ void ParseConfigText(const std::string& text, const std::string& source_name,
   parser.AllowPartialMessage(true);  // "required" is ours to check, with better messages
   if (!parser.ParseFromString(text, message) || !errors.errors().empty()) {
     std::vector<std::string> lines;
-    for (const std::string& e : errors.errors()) lines.push_back(ExplainUnknownField(e));
+    for (const std::string& e : errors.errors()) {
+      lines.push_back(ExplainParseError(e, text, source_name, *message->GetDescriptor()));
+    }
     if (lines.empty()) lines.push_back(source_name + ": syntax error");
     throw ConfigError(Join(lines));
   }

@@ -1,0 +1,81 @@
+#include "services/tracker/tracker_service.h"
+
+#include <gtest/gtest.h>
+
+#include "common/config/rig_calibration.h"
+#include "common/geometry/pose.h"
+#include "common/testing/service_fixture.h"
+#include "services/camera/camera_service.h"
+#include "services/camera/test_pattern_source.h"
+
+namespace aurora::tracker {
+namespace {
+
+class TrackerServiceTest : public testing::ServiceFixture<TrackerService, config::TrackerOptions> {
+ protected:
+  aurora::rgbd_frame_t Frame(int64_t seq) {
+    static const config::Rig rig = config::LoadRig(std::string(AURORA_TEST_CONFIG_DIR) +
+                                                   "/rig_calibration.pbtxt");
+    camera::TestPatternSource source(rig.camera);
+    return camera::ToLcm(source.Render(seq), rig, 1000 * (seq + 1), seq);
+  }
+};
+
+TEST_F(TrackerServiceTest, TruePoseSourcePassesTheTruthThrough) {
+  auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
+  Start("pose_source: TRUE_POSE\n");
+  const aurora::rgbd_frame_t frame = Frame(5);
+  Publish(channels::kRgbd, frame);
+  ASSERT_TRUE(SpinUntil([&] { return poses->size() == 1; }));
+  const aurora::object_pose_t& p = poses->front();
+  EXPECT_EQ(p.frame_seq, 5);
+  EXPECT_EQ(p.utime, frame.utime);  // derived messages copy the input's utime
+  EXPECT_EQ(p.status, aurora::object_pose_t::STATUS_TRACKING);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(p.X_CO.p_AB_m[i], frame.X_CO_true.p_AB_m[i]);
+  EXPECT_GT(p.visible_area_px, 1000);
+}
+
+TEST_F(TrackerServiceTest, TruncatedAndGarbageFramesAreDroppedAndCountedTheServiceGoesOn) {
+  auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
+  Start("pose_source: TRUE_POSE\n");
+  std::vector<uint8_t> bytes = testing::Encode(Frame(0));
+  bytes.resize(bytes.size() / 2);
+  PublishBytes(channels::kRgbd, bytes);                                   // truncated
+  PublishBytes(channels::kRgbd, std::vector<uint8_t>(5000, 0xA5));          // garbage
+  Publish(channels::kRgbd, Frame(1));                                     // still served
+  ASSERT_TRUE(SpinUntil([&] { return poses->size() == 1; }));
+  EXPECT_EQ(service_bus_.counters().decode_failures, 2);
+  EXPECT_EQ(poses->front().frame_seq, 1);
+}
+
+TEST_F(TrackerServiceTest, InconsistentImagesAreRefusedAndCounted) {
+  auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
+  Start("pose_source: TRUE_POSE\n");
+  aurora::rgbd_frame_t bad = Frame(0);
+  bad.depth.width_px = 641;  // no longer matches size_bytes
+  Publish(channels::kRgbd, bad);
+  Publish(channels::kRgbd, Frame(1));
+  ASSERT_TRUE(SpinUntil([&] { return poses->size() == 1; }));
+  EXPECT_EQ(status_->CounterValue("frames_invalid"), 1);
+}
+
+TEST_F(TrackerServiceTest, CountsMissingAndReorderedFrames) {
+  auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
+  Start("pose_source: TRUE_POSE\n");
+  for (int64_t seq : {10, 11, 14, 12, 15}) Publish(channels::kRgbd, Frame(seq));
+  ASSERT_TRUE(SpinUntil([&] { return poses->size() == 5; }));
+  EXPECT_EQ(status_->CounterValue("frames_received"), 5);
+  EXPECT_EQ(status_->CounterValue("frames_missing"), 2);   // 12, 13 missing after 11
+  EXPECT_EQ(status_->CounterValue("frames_out_of_order"), 1);  // 12 after 14
+}
+
+TEST(FrameSequenceMonitorTest, FirstFrameIsNotALoss) {
+  FrameSequenceMonitor m;
+  EXPECT_EQ(m.Observe(100), 0);
+  EXPECT_EQ(m.Observe(101), 0);
+  EXPECT_EQ(m.Observe(105), 3);
+  EXPECT_EQ(m.missing(), 3);
+}
+
+}  // namespace
+}  // namespace aurora::tracker
