@@ -19,3 +19,17 @@ target_compile_definitions(aurora_unit_tests PRIVATE
   AURORA_LCMTYPES_DIR="${CMAKE_SOURCE_DIR}/lcmtypes")
 aurora_warnings(aurora_unit_tests)
 gtest_discover_tests(aurora_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Networked: real processes over UDP multicast, inside a network namespace of the test's own.
+add_executable(aurora_udpm_test integration/udpm_multiprocess_test.cc)
+target_link_libraries(aurora_udpm_test PRIVATE aurora_common GTest::gtest GTest::gtest_main)
+target_compile_definitions(aurora_udpm_test PRIVATE
+  AURORA_TEST_CONFIG_DIR="${AURORA_CONFIG_DIR}"
+  AURORA_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+aurora_warnings(aurora_udpm_test)
+add_dependencies(aurora_udpm_test aurora-camera aurora-tracker)
+add_test(NAME networked.udpm_2mb_30hz_logger_logplayer
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/run_in_netns.sh
+                 $<TARGET_FILE:aurora_udpm_test>)
+set_tests_properties(networked.udpm_2mb_30hz_logger_logplayer PROPERTIES
+  LABELS networked TIMEOUT 120 RUN_SERIAL TRUE)
