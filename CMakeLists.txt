@@ -58,6 +58,8 @@ aurora_proto_library(aurora_proto
 
 add_subdirectory(common)
 add_subdirectory(services)
+add_subdirectory(tools)
+add_subdirectory(bench)
 
 if(AURORA_BUILD_TESTS)
   enable_testing()

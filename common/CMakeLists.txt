@@ -1,5 +1,6 @@
 # The library shared by every service: bus, event loop, status, config loading, geometry.
 add_library(aurora_common STATIC
+  bus/allocator_tuning.cc
   bus/bus.cc
   bus/event_loop.cc
   bus/lcm_url.cc

@@ -6,6 +6,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "common/bus/allocator_tuning.h"
 #include "common/bus/bus.h"
 #include "common/bus/event_loop.h"
 #include "common/bus/lcm_url.h"
@@ -49,6 +50,7 @@ int ServiceMain(int argc, char** argv, const ServiceMainSpec& spec) {
     PrintServiceUsage(spec);
     return 0;
   }
+  KeepLargeBuffersInHeap();
   Options options;
   try {
     config::LoadConfigFile(args.config_path, &options);

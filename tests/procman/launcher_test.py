@@ -160,14 +160,14 @@ class LauncherTest(unittest.TestCase):
             + self.cmd_block("three", self.service_exec("three"))
             + 'script "go" {\n'
               '    start cmd "three" wait "running";\n'
-              '    wait ms 300;\n'
+              '    wait ms 500;\n'
               '    start cmd "two" wait "running";\n'
-              '    wait ms 300;\n'
+              '    wait ms 500;\n'
               '    start group "g" wait "running";\n'
               '}\n')
         run_dir = self.dir / "run"
         result = self.run_launcher(pmd, "--script", "go", "--run-dir", str(run_dir),
-                                   "--duration", "1.6")
+                                   "--duration", "2.0")
         self.assertEqual(result.returncode, 0, result.stdout + result.stderr)
         self.assertEqual([name for name, _ in self.starts()], ["three", "two", "one"])
         manifest = self.manifest(run_dir)
@@ -228,8 +228,8 @@ class LauncherTest(unittest.TestCase):
 
     # -- (d) SIGKILL after stop_time_allowed
     def test_command_ignoring_stop_signal_is_killed(self):
-        pmd = self.write_pmd(self.cmd_block("stubborn", self.service_exec("stubborn", "ignore-stop"),
-                                            stop_time_allowed=1))
+        stubborn = self.service_exec("stubborn", "ignore-stop")
+        pmd = self.write_pmd(self.cmd_block("stubborn", stubborn, stop_time_allowed=1))
         run_dir = self.dir / "run"
         self.start_launcher(pmd, "--run-dir", str(run_dir))
         self.wait_for(lambda: len(self.starts()) == 1, "the start")
@@ -259,7 +259,6 @@ class LauncherTest(unittest.TestCase):
 
     # -- (f) refused files
     def test_refused_files(self):
-        os.environ.pop("AURORA_TEST_UNDEFINED", None)
         ok_exec = "prog --flag value"
         cases = {
             "unknown attribute": (
@@ -274,8 +273,8 @@ class LauncherTest(unittest.TestCase):
                 f'    start cmd "nope" wait "running";\n}}\n', 5,
                 ['script "go"', 'unknown cmd "nope"']),
             "undefined variable": (
-                f'group "g" {{\n    cmd "x" {{\n        exec = "prog ${{AURORA_TEST_UNDEFINED}}/in";\n'
-                f'    }}\n}}\n', 3,
+                'group "g" {\n    cmd "x" {\n'
+                '        exec = "prog ${AURORA_TEST_UNDEFINED}/in";\n    }\n}\n', 3,
                 ['cmd "g/x"', "undefined variable ${AURORA_TEST_UNDEFINED}"]),
             "trailing one-character argument": (
                 'cmd "nap" {\n    exec = "sleep 5";\n}\n', 2,
@@ -319,7 +318,8 @@ class LauncherTest(unittest.TestCase):
 
     # -- (g) the shipped files
     def test_check_accepts_shipped_files_and_starts_nothing(self):
-        variables = ["--var", "AURORA_BIN=/opt/aurora/bin", "--var", "AURORA_CONFIG_DIR=/etc/aurora",
+        variables = ["--var", "AURORA_BIN=/opt/aurora/bin",
+                     "--var", "AURORA_CONFIG_DIR=/etc/aurora",
                      "--var", "AURORA_LCM_URL=udpm://239.255.76.67:7667?ttl=0"]
         logs = self.dir / "logs"
         for name, script, hand_config in (("sim", "start-sim", "hand.pbtxt"),

@@ -1,0 +1,6 @@
+# Benchmarks: `./aurora bench NAME` runs build/bin/aurora-bench-NAME. Each prints readable
+# figures and, as its last line, one JSON object with them.
+add_executable(aurora-bench-bus bus_bench.cc)
+target_link_libraries(aurora-bench-bus PRIVATE aurora_camera)
+target_compile_definitions(aurora-bench-bus PRIVATE AURORA_CONFIG_DIR_FOR_BENCH="${AURORA_CONFIG_DIR}")
+aurora_warnings(aurora-bench-bus)

@@ -1,0 +1,12 @@
+#include "common/bus/allocator_tuning.h"
+
+#include <malloc.h>
+
+namespace aurora::bus {
+
+void KeepLargeBuffersInHeap() {
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+}
+
+}  // namespace aurora::bus
