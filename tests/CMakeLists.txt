@@ -33,3 +33,16 @@ add_test(NAME networked.udpm_2mb_30hz_logger_logplayer
                  $<TARGET_FILE:aurora_udpm_test>)
 set_tests_properties(networked.udpm_2mb_30hz_logger_logplayer PROPERTIES
   LABELS networked TIMEOUT 120 RUN_SERIAL TRUE)
+
+# lcm-spy: the types jar has a class for every .lcm type (skipped without a JDK).
+add_test(NAME spy.types_jar_has_every_type
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/spy/types_jar_test.sh
+                 ${CMAKE_BINARY_DIR}/java/aurora_lcmtypes.jar ${CMAKE_SOURCE_DIR}/lcmtypes)
+set_tests_properties(spy.types_jar_has_every_type PROPERTIES LABELS spy SKIP_RETURN_CODE 77)
+
+# The single-host procman launcher: parsing, refusals, start order, respawn, stop order.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME procman.launcher
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/procman/launcher_test.py
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(procman.launcher PROPERTIES LABELS procman TIMEOUT 120 RUN_SERIAL TRUE)
