@@ -46,3 +46,12 @@ add_test(NAME procman.launcher
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/procman/launcher_test.py
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(procman.launcher PROPERTIES LABELS procman TIMEOUT 120 RUN_SERIAL TRUE)
+
+# Networked: the shipped sim.pmd with the real services and lcm-logger; respawn, stop order.
+add_test(NAME networked.sim_session_respawn_and_stop
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/run_in_netns.sh
+                 ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/procman/sim_session_test.py
+                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(networked.sim_session_respawn_and_stop PROPERTIES
+  LABELS networked TIMEOUT 120 RUN_SERIAL TRUE)

@@ -4,6 +4,11 @@ namespace aurora::tracker {
 
 int64_t FrameSequenceMonitor::Observe(int64_t seq) {
   ++received_;
+  if (received_ > 1 && seq == 0 && last_seq_ > 0) {
+    ++restarts_;
+    last_seq_ = 0;
+    return 0;
+  }
   if (received_ > 1 && seq <= last_seq_) {
     ++out_of_order_;
     return 0;

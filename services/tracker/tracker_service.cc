@@ -54,6 +54,7 @@ TrackerService::TrackerService(const config::TrackerOptions& options,
       frames_received_(context.status->Counter("frames_received")),
       frames_missing_(context.status->Counter("frames_missing")),
       frames_out_of_order_(context.status->Counter("frames_out_of_order")),
+      source_restarts_(context.status->Counter("source_restarts")),
       frames_invalid_(context.status->Counter("frames_invalid")) {
   context_.bus->Subscribe<aurora::rgbd_frame_t>(
       channels::kRgbd, [this](const aurora::rgbd_frame_t& f) { OnFrame(f); });
@@ -64,6 +65,7 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
   frames_received_ = sequence_.received();
   frames_missing_ = sequence_.missing();
   frames_out_of_order_ = sequence_.out_of_order();
+  source_restarts_ = sequence_.restarts();
 
   const std::string why = CheckFrame(frame);
   if (!why.empty()) {

@@ -31,6 +31,7 @@ class TrackerService {
   int64_t& frames_received_;
   int64_t& frames_missing_;
   int64_t& frames_out_of_order_;
+  int64_t& source_restarts_;
   int64_t& frames_invalid_;
 };
 

@@ -77,5 +77,13 @@ TEST(FrameSequenceMonitorTest, FirstFrameIsNotALoss) {
   EXPECT_EQ(m.missing(), 3);
 }
 
+TEST(FrameSequenceMonitorTest, ARestartAtZeroIsARestartNotReordering) {
+  FrameSequenceMonitor m;
+  for (int64_t s : {0, 1, 2, 3, 0, 1, 2}) m.Observe(s);
+  EXPECT_EQ(m.restarts(), 1);
+  EXPECT_EQ(m.out_of_order(), 0);
+  EXPECT_EQ(m.missing(), 0);
+}
+
 }  // namespace
 }  // namespace aurora::tracker
