@@ -33,6 +33,11 @@ pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 find_package(Protobuf REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(assimp REQUIRED)
+find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)
+pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 
 find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)
 
@@ -49,6 +54,7 @@ aurora_proto_library(aurora_proto
   common/proto/field_rules.proto
   common/proto/rig_calibration.proto
   common/proto/service_options.proto
+  common/proto/sim_scene.proto
   services/camera/proto/camera_options.proto
   services/hand/proto/hand_options.proto
   services/tracker/proto/tracker_options.proto

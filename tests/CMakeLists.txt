@@ -2,17 +2,13 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # All unit tests in one binary: many small files compile in parallel and link once.
-add_executable(aurora_unit_tests
-  lcmtypes/lcmtypes_roundtrip_test.cc
-  common/bus_test.cc
-  common/config_loader_test.cc
-  config/shipped_configs_test.cc
-  services/camera_service_test.cc
-  services/tracker_service_test.cc
-  services/service_inputs_test.cc
-)
+file(GLOB_RECURSE AURORA_UNIT_TEST_SOURCES CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
+list(FILTER AURORA_UNIT_TEST_SOURCES EXCLUDE REGEX "/integration/")
+add_executable(aurora_unit_tests ${AURORA_UNIT_TEST_SOURCES})
 target_link_libraries(aurora_unit_tests PRIVATE
-  aurora_camera aurora_hand aurora_tracker aurora_fusion aurora_planner
+  aurora_camera aurora_hand aurora_tracker aurora_fusion aurora_planner aurora_mesh aurora_sim
+  aurora_image
   GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(aurora_unit_tests PRIVATE
   AURORA_TEST_CONFIG_DIR="${AURORA_CONFIG_DIR}"
