@@ -4,3 +4,8 @@ add_executable(aurora-bench-bus bus_bench.cc)
 target_link_libraries(aurora-bench-bus PRIVATE aurora_camera)
 target_compile_definitions(aurora-bench-bus PRIVATE AURORA_CONFIG_DIR_FOR_BENCH="${AURORA_CONFIG_DIR}")
 aurora_warnings(aurora-bench-bus)
+
+add_executable(aurora-bench-camera camera_bench.cc)
+target_link_libraries(aurora-bench-camera PRIVATE aurora_camera)
+target_compile_definitions(aurora-bench-camera PRIVATE AURORA_CONFIG_DIR_FOR_BENCH="${AURORA_CONFIG_DIR}")
+aurora_warnings(aurora-bench-camera)

@@ -41,9 +41,10 @@ Figures Measure(const aurora::config::Rig& rig, int frames) {
   std::vector<double> render, to_wire, transfer;
   for (int i = 0; i < frames; ++i) {
     const double t0 = MonotonicSeconds();
-    const aurora::camera::RgbdImages images = source.Render(i);
+    const aurora::camera::CameraFrame images = source.Render(i);
     const double t1 = MonotonicSeconds();
-    const aurora::rgbd_frame_t msg = aurora::camera::ToLcm(images, rig, i, i);
+    const aurora::rgbd_frame_t msg = aurora::camera::ToLcm(
+        images, rig.camera_id, aurora::rgbd_frame_t::SOURCE_TEST_PATTERN, i, i, -1, false);
     f.bytes = msg.getEncodedSize();
     const double t2 = MonotonicSeconds();
     bus.Publish("BENCH", msg);

@@ -1,28 +1,27 @@
 #include "services/camera/camera_service.h"
 
-#include <cstring>
-
 #include "common/bus/channels.h"
 #include "common/bus/clock.h"
 #include "common/config/config_loader.h"
 #include "common/geometry/pose.h"
+#include "common/proto/sim_scene.pb.h"
 
 namespace aurora::camera {
 namespace {
 
-aurora::image_t RawImage(int width, int height, int8_t format, int bytes_per_pixel,
-                         const void* data, int64_t utime) {
-  aurora::image_t img;
-  img.utime = utime;
-  img.width_px = width;
-  img.height_px = height;
-  img.row_stride_bytes = width * bytes_per_pixel;
-  img.pixel_format = format;
-  img.compression = aurora::image_t::COMPRESSION_NONE;
-  img.size_bytes = img.row_stride_bytes * height;
-  img.data.resize(static_cast<size_t>(img.size_bytes));
-  std::memcpy(img.data.data(), data, img.data.size());  // depth: host is little-endian
-  return img;
+// A frame's noise seed: the scene seed mixed with the frame's tick or number (splitmix64).
+uint64_t FrameSeed(uint64_t seed, int64_t n) {
+  uint64_t z = seed + 0x9E3779B97F4A7C15ULL * static_cast<uint64_t>(n + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+uint64_t SceneSeed(const config::CameraOptions& options, const std::string& config_path) {
+  if (options.source() != config::CameraOptions::SIM) return 0;
+  return config::LoadConfig<config::SimSceneOptions>(
+             config::ResolveConfigPath(config_path, options.sim().sim_scene_file()))
+      .seed();
 }
 
 }  // namespace
@@ -42,24 +41,36 @@ void ToLcm(const config::CameraModel& camera, int64_t utime, aurora::camera_intr
   msg->distortion = camera.distortion;
 }
 
-aurora::rgbd_frame_t ToLcm(const RgbdImages& images, const config::Rig& rig, int64_t utime,
-                           int64_t seq) {
+aurora::rgbd_frame_t ToLcm(const CameraFrame& frame, const std::string& camera_id, int8_t source,
+                           int64_t utime, int64_t seq, int64_t tick, bool compressed,
+                           int jpeg_quality) {
   aurora::rgbd_frame_t msg;
   msg.utime = utime;
   msg.seq = seq;
-  msg.camera_id = rig.camera_id;
-  msg.source = aurora::rgbd_frame_t::SOURCE_TEST_PATTERN;
-  ToLcm(rig.camera, utime, &msg.color_intrinsics);
+  msg.camera_id = camera_id;
+  msg.source = source;
+  ToLcm(frame.camera, utime, &msg.color_intrinsics);
   msg.depth_intrinsics = msg.color_intrinsics;
-  const int w = images.width_px, h = images.height_px;
-  msg.color = RawImage(w, h, aurora::image_t::PIXEL_FORMAT_RGB8, 3, images.rgb.data(), utime);
-  msg.depth = RawImage(w, h, aurora::image_t::PIXEL_FORMAT_DEPTH_U16_MM, 2,
-                       images.depth_mm.data(), utime);
-  msg.has_truth = true;
-  geometry::ToLcm(images.X_CO, utime, &msg.X_CO_true);
-  msg.mask_true = RawImage(w, h, aurora::image_t::PIXEL_FORMAT_MASK_U8, 1, images.mask.data(),
-                           utime);
-  msg.tick = -1;
+  msg.color = image::EncodeRgb(frame.color,
+                               compressed ? aurora::image_t::COMPRESSION_JPEG
+                                          : aurora::image_t::COMPRESSION_NONE,
+                               utime, jpeg_quality);
+  const int8_t lossless =
+      compressed ? aurora::image_t::COMPRESSION_PNG : aurora::image_t::COMPRESSION_NONE;
+  msg.depth = image::EncodeDepth(frame.depth, lossless, utime);
+  msg.has_truth = frame.X_CO.has_value();
+  if (frame.X_CO) {
+    geometry::ToLcm(*frame.X_CO, utime, &msg.X_CO_true);
+  } else {
+    msg.X_CO_true = geometry::ToLcm(Eigen::Isometry3d::Identity(), utime);
+  }
+  if (frame.mask) {
+    msg.mask_true = image::EncodeMask(*frame.mask, lossless, utime);
+  } else {
+    msg.mask_true = aurora::image_t{};
+    msg.mask_true.utime = utime;
+  }
+  msg.tick = tick;
   return msg;
 }
 
@@ -69,23 +80,60 @@ CameraService::CameraService(const config::CameraOptions& options,
       context_(context),
       rig_(config::LoadRig(
           config::ResolveConfigPath(context.config_path, options.rig_calibration_file()))),
-      frames_counter_(context.status->Counter("frames_published")) {
-  source_ = std::make_unique<TestPatternSource>(rig_.camera);
-  timer_ = context_.loop->AddPeriodic(1.0 / options_.frame_rate_hz(), [this] { PublishFrame(); });
+      frames_counter_(context.status->Counter("frames_published")),
+      source_errors_(context.status->Counter("source_errors")),
+      last_frame_us_(context.status->Counter("last_frame_us")) {
+  source_ = MakeCameraSource(options_, context_.config_path, rig_);
+  seed_ = SceneSeed(options_, context_.config_path);
+  if (options_.source() == config::CameraOptions::SIM) {
+    context_.bus->Subscribe<aurora::hand_state_t>(
+        channels::kHandState, [this](const aurora::hand_state_t& s) { OnHandState(s); });
+  }
+  if (options_.clock() == config::CameraOptions::REAL_TIME) {
+    timer_ = context_.loop->AddPeriodic(1.0 / options_.frame_rate_hz(), [this] { OnTimer(); });
+  }
 }
 
-CameraService::~CameraService() { context_.loop->Cancel(timer_); }
+CameraService::~CameraService() {
+  if (timer_ != 0) context_.loop->Cancel(timer_);
+}
 
-void CameraService::PublishFrame() {
-  const int64_t limit = options_.test_pattern().num_frames();
-  if (limit > 0 && next_seq_ >= limit) {
+void CameraService::OnHandState(const aurora::hand_state_t& state) {
+  HandSnapshot h;
+  h.X_WO = geometry::FromLcm(state.X_WO_true);
+  for (int j = 0; j < sim::kNumJoints; ++j) h.q[j] = state.joint_position_rad[j];
+  hand_ = h;
+  if (options_.clock() != config::CameraOptions::LOCKSTEP) return;
+  // One frame per new tick; a repeated state (the hand waiting) renders nothing new.
+  if (state.tick < 0 || state.tick <= last_tick_) return;
+  last_tick_ = state.tick;
+  Produce(state.utime, state.tick);
+}
+
+void CameraService::OnTimer() {
+  if (source_->size() >= 0 && next_seq_ >= source_->size()) {
     context_.loop->Cancel(timer_);
+    timer_ = 0;
     return;
   }
-  const int64_t utime = bus::WallClockUtime();
-  const aurora::rgbd_frame_t msg = ToLcm(source_->Render(next_seq_), rig_, utime, next_seq_);
-  if (context_.bus->Publish(channels::kRgbd, msg)) ++frames_counter_;
-  ++next_seq_;
+  Produce(bus::WallClockUtime(), -1);
+}
+
+void CameraService::Produce(int64_t utime, int64_t tick) {
+  const double t0 = bus::MonotonicSeconds();
+  const int64_t seq = next_seq_++;
+  try {
+    if (!source_->Next(seq, hand_, FrameSeed(seed_, tick >= 0 ? tick : seq), &frame_)) return;
+    const aurora::rgbd_frame_t msg =
+        ToLcm(frame_, rig_.camera_id, source_->kind(), utime, seq, tick,
+              options_.compression() == config::CameraOptions::COMPRESSED, options_.jpeg_quality());
+    if (context_.bus->Publish(channels::kRgbd, msg)) ++frames_counter_;
+  } catch (const std::exception& e) {
+    // A bad frame (e.g. a corrupt dataset image) is reported and skipped; the camera goes on.
+    ++source_errors_;
+    context_.status->ReportError("frame " + std::to_string(seq) + ": " + e.what());
+  }
+  last_frame_us_ = static_cast<int64_t>((bus::MonotonicSeconds() - t0) * 1e6);
 }
 
 }  // namespace aurora::camera

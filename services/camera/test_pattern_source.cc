@@ -2,19 +2,35 @@
 
 #include <cmath>
 
+#include "aurora/rgbd_frame_t.hpp"
+
 namespace aurora::camera {
 
-TestPatternSource::TestPatternSource(const config::CameraModel& camera) : camera_(camera) {}
+TestPatternSource::TestPatternSource(const config::CameraModel& camera, int64_t num_frames)
+    : camera_(camera), num_frames_(num_frames) {}
 
-RgbdImages TestPatternSource::Render(int64_t seq) const {
+int8_t TestPatternSource::kind() const { return aurora::rgbd_frame_t::SOURCE_TEST_PATTERN; }
+
+bool TestPatternSource::Next(int64_t seq, const std::optional<HandSnapshot>&, uint64_t,
+                             CameraFrame* out) {
+  if (num_frames_ > 0 && seq >= num_frames_) return false;
+  *out = Render(seq);
+  return true;
+}
+
+CameraFrame TestPatternSource::Render(int64_t seq) const {
   const int w = camera_.width_px;
   const int h = camera_.height_px;
-  RgbdImages out;
-  out.width_px = w;
-  out.height_px = h;
-  out.rgb.resize(static_cast<size_t>(w) * h * 3);
-  out.depth_mm.resize(static_cast<size_t>(w) * h);
-  out.mask.assign(static_cast<size_t>(w) * h, 0);
+  CameraFrame out;
+  out.camera = camera_;
+  out.color.width = out.depth.width = w;
+  out.color.height = out.depth.height = h;
+  out.color.data.resize(static_cast<size_t>(w) * h * 3);
+  out.depth.data.resize(static_cast<size_t>(w) * h);
+  image::Mask8 mask;
+  mask.width = w;
+  mask.height = h;
+  mask.data.assign(static_cast<size_t>(w) * h, 0);
 
   const double phase = 2.0 * M_PI * static_cast<double>(seq % kFramesPerTurn) / kFramesPerTurn;
   const double radius_px = 0.12 * std::min(w, h);
@@ -29,7 +45,7 @@ RgbdImages TestPatternSource::Render(int64_t seq) const {
       const double du = u - u0;
       const double dv = v - v0;
       const bool inside = du * du + dv * dv <= radius_px * radius_px;
-      uint8_t* px = &out.rgb[3 * i];
+      uint8_t* px = &out.color.data[3 * i];
       if (inside) {
         // A checker texture that turns with the disc.
         const double c = std::cos(phase), s = std::sin(phase);
@@ -39,22 +55,24 @@ RgbdImages TestPatternSource::Render(int64_t seq) const {
         px[0] = dark ? 40 : 230;
         px[1] = dark ? 60 : 200;
         px[2] = dark ? 160 : 40;
-        out.depth_mm[i] = disc_mm;
-        out.mask[i] = 255;
+        out.depth.data[i] = disc_mm;
+        mask.data[i] = 255;
       } else {
         px[0] = static_cast<uint8_t>((u + seq) & 0xff);
         px[1] = static_cast<uint8_t>(v & 0xff);
         px[2] = 128;
-        out.depth_mm[i] = background_mm;
+        out.depth.data[i] = background_mm;
       }
     }
   }
+  out.mask = std::move(mask);
   // The disc's frame: centre on its plane, z along the optical axis, turning with phase.
-  out.X_CO.setIdentity();
-  out.X_CO.translation() = Eigen::Vector3d((u0 - camera_.cx_px) / camera_.fx_px * kDiscDepthM,
-                                           (v0 - camera_.cy_px) / camera_.fy_px * kDiscDepthM,
-                                           kDiscDepthM);
-  out.X_CO.linear() = Eigen::AngleAxisd(phase, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  Eigen::Isometry3d X_CO = Eigen::Isometry3d::Identity();
+  X_CO.translation() = Eigen::Vector3d((u0 - camera_.cx_px) / camera_.fx_px * kDiscDepthM,
+                                       (v0 - camera_.cy_px) / camera_.fy_px * kDiscDepthM,
+                                       kDiscDepthM);
+  X_CO.linear() = Eigen::AngleAxisd(phase, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  out.X_CO = X_CO;
   return out;
 }
 

@@ -1,31 +1,21 @@
 #pragma once
 
 #include <cstdint>
-#include <vector>
 
-#include <Eigen/Geometry>
-
-#include "common/config/rig_calibration.h"
+#include "services/camera/camera_source.h"
 
 namespace aurora::camera {
 
-// One registered RGB-D image with its truth, in plain buffers (no bus types).
-struct RgbdImages {
-  int width_px = 0;
-  int height_px = 0;
-  std::vector<uint8_t> rgb;         // width*height*3, R G B
-  std::vector<uint16_t> depth_mm;   // width*height, 0 = invalid
-  std::vector<uint8_t> mask;        // width*height, 255 = object
-  Eigen::Isometry3d X_CO = Eigen::Isometry3d::Identity();
-};
-
 // A synthetic scene with exact truth, for bus and bandwidth checks: a textured disc (the
 // "object") circling in front of a background plane. Frame `seq` is a pure function of seq.
-class TestPatternSource {
+class TestPatternSource : public CameraSource {
  public:
-  explicit TestPatternSource(const config::CameraModel& camera);
+  explicit TestPatternSource(const config::CameraModel& camera, int64_t num_frames = 0);
 
-  RgbdImages Render(int64_t seq) const;
+  CameraFrame Render(int64_t seq) const;
+  bool Next(int64_t seq, const std::optional<HandSnapshot>&, uint64_t, CameraFrame* out) override;
+  int8_t kind() const override;
+  int64_t size() const override { return num_frames_ > 0 ? num_frames_ : -1; }
 
   static constexpr double kBackgroundDepthM = 0.80;
   static constexpr double kDiscDepthM = 0.60;
@@ -33,6 +23,7 @@ class TestPatternSource {
 
  private:
   config::CameraModel camera_;
+  int64_t num_frames_;
 };
 
 }  // namespace aurora::camera

@@ -78,7 +78,7 @@ TEST(UdpmMultiprocessTest, TwoMegabyteFramesAt30HzArriveRecordedAndReplayed) {
   {
     std::ofstream camera_config(dir + "/camera.pbtxt");
     camera_config << "rig_calibration_file: \"" << AURORA_TEST_CONFIG_DIR
-                  << "/rig_calibration.pbtxt\"\nsource: TEST_PATTERN\nframe_rate_hz: 30\n"
+                  << "/rig_calibration.pbtxt\"\nsource: TEST_PATTERN\nframe_rate_hz: 30\ncompression: RAW\n"
                   << "test_pattern { num_frames: " << kFrames << " }\n";
   }
   Listener listener(url);

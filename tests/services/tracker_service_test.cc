@@ -17,7 +17,8 @@ class TrackerServiceTest : public testing::ServiceFixture<TrackerService, config
     static const config::Rig rig = config::LoadRig(std::string(AURORA_TEST_CONFIG_DIR) +
                                                    "/rig_calibration.pbtxt");
     camera::TestPatternSource source(rig.camera);
-    return camera::ToLcm(source.Render(seq), rig, 1000 * (seq + 1), seq);
+    return camera::ToLcm(source.Render(seq), rig.camera_id, aurora::rgbd_frame_t::SOURCE_TEST_PATTERN,
+                         1000 * (seq + 1), seq, -1, /*compressed=*/false);
   }
 };
 

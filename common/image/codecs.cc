@@ -1,0 +1,399 @@
+#include "common/image/codecs.h"
+
+#include <png.h>
+#include <zlib.h>
+#include <turbojpeg.h>
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <memory>
+
+namespace aurora::image {
+namespace {
+
+// --- PNG in memory (libpng with its own read/write callbacks) ---
+
+struct PngWriteBuffer {
+  std::vector<uint8_t> bytes;
+};
+
+void PngWrite(png_structp png, png_bytep data, png_size_t length) {
+  auto* out = static_cast<PngWriteBuffer*>(png_get_io_ptr(png));
+  out->bytes.insert(out->bytes.end(), data, data + length);
+}
+void PngFlush(png_structp) {}
+
+struct PngReadBuffer {
+  const uint8_t* data;
+  size_t size;
+  size_t pos;
+};
+
+void PngRead(png_structp png, png_bytep out, png_size_t length) {
+  auto* in = static_cast<PngReadBuffer*>(png_get_io_ptr(png));
+  if (in->pos + length > in->size) png_error(png, "truncated PNG data");
+  std::memcpy(out, in->data + in->pos, length);
+  in->pos += length;
+}
+
+[[noreturn]] void PngError(png_structp png, png_const_charp message) {
+  auto* what = static_cast<std::string*>(png_get_error_ptr(png));
+  *what = message;
+  longjmp(png_jmpbuf(png), 1);
+}
+void PngWarning(png_structp, png_const_charp) {}
+
+// bit_depth 8 or 16; channels 1 or 3. 16-bit samples are given in host order.
+std::vector<uint8_t> EncodePng(const void* pixels, int width, int height, int channels,
+                               int bit_depth, int level) {
+  std::string error;
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &error, PngError, PngWarning);
+  png_infop info = png_create_info_struct(png);
+  PngWriteBuffer out;
+  const int bytes_per_sample = bit_depth / 8;
+  const size_t row_bytes = static_cast<size_t>(width) * channels * bytes_per_sample;
+  std::vector<uint8_t> row(row_bytes);
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    throw ImageError("PNG encoding failed: " + error);
+  }
+  png_set_write_fn(png, &out, PngWrite, PngFlush);
+  png_set_IHDR(png, info, width, height, bit_depth,
+               channels == 1 ? PNG_COLOR_TYPE_GRAY : PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_compression_level(png, level);
+  if (level <= 1) {
+    // The fast setting (camera frames at >= 100 Hz): Huffman coding of unfiltered rows. For
+    // noisy 16-bit depth it is ~1.6x faster than filtered LZ77 at the same size (measured:
+    // 3.7 ms / 238 KB against 6.0 ms / 239 KB for 640x576).
+    png_set_compression_strategy(png, Z_HUFFMAN_ONLY);
+    png_set_filter(png, 0, PNG_FILTER_NONE);
+  } else {
+    png_set_filter(png, 0, PNG_ALL_FILTERS);
+  }
+  png_write_info(png, info);
+  const auto* src = static_cast<const uint8_t*>(pixels);
+  for (int y = 0; y < height; ++y) {
+    const uint8_t* s = src + y * row_bytes;
+    if (bit_depth == 16) {  // PNG is big-endian
+      for (size_t i = 0; i + 1 < row_bytes; i += 2) {
+        row[i] = s[i + 1];
+        row[i + 1] = s[i];
+      }
+      png_write_row(png, row.data());
+    } else {
+      png_write_row(png, const_cast<uint8_t*>(s));
+    }
+  }
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return std::move(out.bytes);
+}
+
+struct DecodedPng {
+  int width = 0, height = 0, channels = 0, bit_depth = 0;
+  std::vector<uint8_t> pixels;  // 16-bit samples in host order
+};
+
+// Decodes any PNG into 8-bit gray / RGB or 16-bit gray (palette and alpha stripped).
+DecodedPng DecodePng(const uint8_t* data, size_t size, const std::string& what) {
+  if (size < 8 || png_sig_cmp(data, 0, 8) != 0) throw ImageError(what + ": not a PNG");
+  std::string error;
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &error, PngError, PngWarning);
+  png_infop info = png_create_info_struct(png);
+  PngReadBuffer in{data, size, 0};
+  DecodedPng out;
+  std::vector<png_bytep> rows;
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    throw ImageError(what + ": corrupt PNG (" + error + ")");
+  }
+  png_set_read_fn(png, &in, PngRead);
+  png_read_info(png, info);
+  const int color = png_get_color_type(png, info);
+  if (color == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
+  if (color & PNG_COLOR_MASK_ALPHA) png_set_strip_alpha(png);
+  if (color == PNG_COLOR_TYPE_GRAY && png_get_bit_depth(png, info) < 8) {
+    png_set_expand_gray_1_2_4_to_8(png);
+  }
+  if (png_get_bit_depth(png, info) == 16) png_set_swap(png);  // to host (little-endian)
+  png_read_update_info(png, info);
+  out.width = static_cast<int>(png_get_image_width(png, info));
+  out.height = static_cast<int>(png_get_image_height(png, info));
+  out.bit_depth = png_get_bit_depth(png, info);
+  out.channels = png_get_channels(png, info);
+  const size_t row_bytes = png_get_rowbytes(png, info);
+  out.pixels.resize(row_bytes * out.height);
+  rows.resize(out.height);
+  for (int y = 0; y < out.height; ++y) rows[y] = out.pixels.data() + y * row_bytes;
+  png_read_image(png, rows.data());
+  png_read_end(png, nullptr);
+  png_destroy_read_struct(&png, &info, nullptr);
+  return out;
+}
+
+std::vector<uint8_t> ReadFileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ImageError(path + ": cannot read image file (missing or unreadable)");
+  return std::vector<uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+void WriteFileBytes(const std::string& path, const std::vector<uint8_t>& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  if (!out) throw ImageError(path + ": cannot write image file");
+}
+
+aurora::image_t Wrap(int width, int height, int8_t format, int8_t compression, int bpp,
+                     std::vector<uint8_t> bytes, int64_t utime) {
+  aurora::image_t msg;
+  msg.utime = utime;
+  msg.width_px = width;
+  msg.height_px = height;
+  msg.row_stride_bytes = width * bpp;
+  msg.pixel_format = format;
+  msg.compression = compression;
+  msg.size_bytes = static_cast<int32_t>(bytes.size());
+  msg.data = std::move(bytes);
+  return msg;
+}
+
+std::vector<uint8_t> Raw(const void* data, size_t bytes) {
+  const auto* b = static_cast<const uint8_t*>(data);
+  return std::vector<uint8_t>(b, b + bytes);
+}
+
+void CheckSize(size_t got, size_t want, const char* what) {
+  if (got != want) {
+    throw ImageError(std::string(what) + ": " + std::to_string(got) + " bytes of data, " +
+                     std::to_string(want) + " expected");
+  }
+}
+
+void CheckHeader(const aurora::image_t& msg, int8_t format, const char* what) {
+  if (msg.pixel_format != format) {
+    throw ImageError(std::string(what) + ": pixel format " + std::to_string(msg.pixel_format) +
+                     ", expected " + std::to_string(format));
+  }
+  if (msg.width_px <= 0 || msg.height_px <= 0 || msg.width_px > 16384 || msg.height_px > 16384) {
+    throw ImageError(std::string(what) + ": bad size " + std::to_string(msg.width_px) + "x" +
+                     std::to_string(msg.height_px));
+  }
+  if (static_cast<size_t>(msg.size_bytes) != msg.data.size()) {
+    throw ImageError(std::string(what) + ": size_bytes does not match the data");
+  }
+}
+
+template <class Out>
+void FromPng(const aurora::image_t& msg, int channels, int bit_depth, const char* what, Out* out) {
+  DecodedPng png = DecodePng(msg.data.data(), msg.data.size(), what);
+  if (png.width != msg.width_px || png.height != msg.height_px || png.channels != channels ||
+      png.bit_depth != bit_depth) {
+    throw ImageError(std::string(what) + ": PNG is " + std::to_string(png.width) + "x" +
+                     std::to_string(png.height) + "x" + std::to_string(png.channels) + "@" +
+                     std::to_string(png.bit_depth) + " bit, the header says otherwise");
+  }
+  out->width = png.width;
+  out->height = png.height;
+  out->data.resize(static_cast<size_t>(png.width) * png.height * channels);
+  std::memcpy(out->data.data(), png.pixels.data(), png.pixels.size());
+}
+
+}  // namespace
+
+aurora::image_t EncodeRgb(const Rgb8& img, int8_t compression, int64_t utime, int jpeg_quality) {
+  const size_t bytes = static_cast<size_t>(img.width) * img.height * 3;
+  CheckSize(img.data.size(), bytes, "EncodeRgb");
+  if (compression == aurora::image_t::COMPRESSION_NONE) {
+    return Wrap(img.width, img.height, aurora::image_t::PIXEL_FORMAT_RGB8, compression, 3,
+                Raw(img.data.data(), bytes), utime);
+  }
+  if (compression == aurora::image_t::COMPRESSION_PNG) {
+    return Wrap(img.width, img.height, aurora::image_t::PIXEL_FORMAT_RGB8, compression, 3,
+                EncodePng(img.data.data(), img.width, img.height, 3, 8, 1), utime);
+  }
+  if (compression != aurora::image_t::COMPRESSION_JPEG) throw ImageError("EncodeRgb: bad compression");
+  tjhandle tj = tjInitCompress();
+  unsigned char* jpeg = nullptr;
+  unsigned long jpeg_size = 0;
+  const int rc = tjCompress2(tj, img.data.data(), img.width, 0, img.height, TJPF_RGB, &jpeg,
+                             &jpeg_size, TJSAMP_420, jpeg_quality, TJFLAG_FASTDCT);
+  std::vector<uint8_t> out;
+  if (rc == 0) out.assign(jpeg, jpeg + jpeg_size);
+  const std::string error = rc == 0 ? "" : tjGetErrorStr2(tj);
+  tjFree(jpeg);
+  tjDestroy(tj);
+  if (rc != 0) throw ImageError("JPEG encoding failed: " + error);
+  return Wrap(img.width, img.height, aurora::image_t::PIXEL_FORMAT_RGB8, compression, 3,
+              std::move(out), utime);
+}
+
+aurora::image_t EncodeDepth(const Depth16& img, int8_t compression, int64_t utime, int png_level) {
+  const size_t pixels = static_cast<size_t>(img.width) * img.height;
+  CheckSize(img.data.size(), pixels, "EncodeDepth");
+  if (compression == aurora::image_t::COMPRESSION_NONE) {
+    return Wrap(img.width, img.height, aurora::image_t::PIXEL_FORMAT_DEPTH_U16_MM, compression, 2,
+                Raw(img.data.data(), pixels * 2), utime);
+  }
+  if (compression != aurora::image_t::COMPRESSION_PNG) {
+    throw ImageError("EncodeDepth: depth is raw or 16-bit PNG (lossless), not JPEG");
+  }
+  return Wrap(img.width, img.height, aurora::image_t::PIXEL_FORMAT_DEPTH_U16_MM, compression, 2,
+              EncodePng(img.data.data(), img.width, img.height, 1, 16, png_level), utime);
+}
+
+aurora::image_t EncodeMask(const Mask8& img, int8_t compression, int64_t utime, int png_level) {
+  const size_t pixels = static_cast<size_t>(img.width) * img.height;
+  CheckSize(img.data.size(), pixels, "EncodeMask");
+  if (compression == aurora::image_t::COMPRESSION_NONE) {
+    return Wrap(img.width, img.height, aurora::image_t::PIXEL_FORMAT_MASK_U8, compression, 1,
+                Raw(img.data.data(), pixels), utime);
+  }
+  if (compression != aurora::image_t::COMPRESSION_PNG) {
+    throw ImageError("EncodeMask: a mask is raw or PNG (lossless)");
+  }
+  return Wrap(img.width, img.height, aurora::image_t::PIXEL_FORMAT_MASK_U8, compression, 1,
+              EncodePng(img.data.data(), img.width, img.height, 1, 8, png_level), utime);
+}
+
+Rgb8 DecodeRgb(const aurora::image_t& msg) {
+  CheckHeader(msg, aurora::image_t::PIXEL_FORMAT_RGB8, "colour image");
+  Rgb8 out;
+  if (msg.compression == aurora::image_t::COMPRESSION_NONE) {
+    if (msg.row_stride_bytes != msg.width_px * 3) throw ImageError("colour image: padded rows are not supported");
+    CheckSize(msg.data.size(), static_cast<size_t>(msg.width_px) * msg.height_px * 3, "colour image");
+    out.width = msg.width_px;
+    out.height = msg.height_px;
+    out.data = msg.data;
+    return out;
+  }
+  if (msg.compression == aurora::image_t::COMPRESSION_PNG) {
+    FromPng(msg, 3, 8, "colour image", &out);
+    return out;
+  }
+  if (msg.compression != aurora::image_t::COMPRESSION_JPEG) throw ImageError("colour image: unknown compression");
+  tjhandle tj = tjInitDecompress();
+  int w = 0, h = 0, sub = 0, cs = 0;
+  if (tjDecompressHeader3(tj, msg.data.data(), msg.data.size(), &w, &h, &sub, &cs) != 0 ||
+      w != msg.width_px || h != msg.height_px) {
+    tjDestroy(tj);
+    throw ImageError("colour image: corrupt JPEG or size mismatch");
+  }
+  out.width = w;
+  out.height = h;
+  out.data.resize(static_cast<size_t>(w) * h * 3);
+  const int rc = tjDecompress2(tj, msg.data.data(), msg.data.size(), out.data.data(), w, 0, h,
+                               TJPF_RGB, TJFLAG_FASTDCT);
+  tjDestroy(tj);
+  if (rc != 0) throw ImageError("colour image: corrupt JPEG");
+  return out;
+}
+
+Depth16 DecodeDepth(const aurora::image_t& msg) {
+  CheckHeader(msg, aurora::image_t::PIXEL_FORMAT_DEPTH_U16_MM, "depth image");
+  Depth16 out;
+  if (msg.compression == aurora::image_t::COMPRESSION_NONE) {
+    CheckSize(msg.data.size(), static_cast<size_t>(msg.width_px) * msg.height_px * 2, "depth image");
+    out.width = msg.width_px;
+    out.height = msg.height_px;
+    out.data.resize(static_cast<size_t>(msg.width_px) * msg.height_px);
+    std::memcpy(out.data.data(), msg.data.data(), msg.data.size());
+    return out;
+  }
+  if (msg.compression != aurora::image_t::COMPRESSION_PNG) throw ImageError("depth image: must be raw or PNG");
+  FromPng(msg, 1, 16, "depth image", &out);
+  return out;
+}
+
+Mask8 DecodeMask(const aurora::image_t& msg) {
+  CheckHeader(msg, aurora::image_t::PIXEL_FORMAT_MASK_U8, "mask image");
+  Mask8 out;
+  if (msg.compression == aurora::image_t::COMPRESSION_NONE) {
+    CheckSize(msg.data.size(), static_cast<size_t>(msg.width_px) * msg.height_px, "mask image");
+    out.width = msg.width_px;
+    out.height = msg.height_px;
+    out.data = msg.data;
+    return out;
+  }
+  if (msg.compression != aurora::image_t::COMPRESSION_PNG) throw ImageError("mask image: must be raw or PNG");
+  FromPng(msg, 1, 8, "mask image", &out);
+  return out;
+}
+
+void WritePngRgb(const std::string& path, const Rgb8& img) {
+  WriteFileBytes(path, EncodePng(img.data.data(), img.width, img.height, 3, 8, 6));
+}
+void WritePngDepth(const std::string& path, const Depth16& img) {
+  WriteFileBytes(path, EncodePng(img.data.data(), img.width, img.height, 1, 16, 6));
+}
+void WritePngMask(const std::string& path, const Mask8& img) {
+  WriteFileBytes(path, EncodePng(img.data.data(), img.width, img.height, 1, 8, 6));
+}
+
+Rgb8 ReadPngRgb(const std::string& path) {
+  const std::vector<uint8_t> bytes = ReadFileBytes(path);
+  DecodedPng png = DecodePng(bytes.data(), bytes.size(), path);
+  if (png.bit_depth != 8) throw ImageError(path + ": a colour PNG must be 8-bit");
+  Rgb8 out;
+  out.width = png.width;
+  out.height = png.height;
+  out.data.resize(static_cast<size_t>(png.width) * png.height * 3);
+  for (size_t i = 0; i < static_cast<size_t>(png.width) * png.height; ++i) {
+    for (int c = 0; c < 3; ++c) {
+      out.data[3 * i + c] = png.pixels[png.channels == 1 ? i : 3 * i + c];
+    }
+  }
+  return out;
+}
+
+Depth16 ReadPngDepth(const std::string& path) {
+  const std::vector<uint8_t> bytes = ReadFileBytes(path);
+  DecodedPng png = DecodePng(bytes.data(), bytes.size(), path);
+  if (png.bit_depth != 16 || png.channels != 1) {
+    throw ImageError(path + ": a depth PNG must be 16-bit single-channel (millimetres), this one is " +
+                     std::to_string(png.channels) + " channel(s) at " + std::to_string(png.bit_depth) + " bit");
+  }
+  Depth16 out;
+  out.width = png.width;
+  out.height = png.height;
+  out.data.resize(static_cast<size_t>(png.width) * png.height);
+  std::memcpy(out.data.data(), png.pixels.data(), png.pixels.size());
+  return out;
+}
+
+Mask8 ReadPngMask(const std::string& path) {
+  const std::vector<uint8_t> bytes = ReadFileBytes(path);
+  DecodedPng png = DecodePng(bytes.data(), bytes.size(), path);
+  if (png.bit_depth != 8) throw ImageError(path + ": a mask PNG must be 8-bit");
+  Mask8 out;
+  out.width = png.width;
+  out.height = png.height;
+  out.data.resize(static_cast<size_t>(png.width) * png.height);
+  for (size_t i = 0; i < out.data.size(); ++i) {
+    bool on = false;
+    for (int c = 0; c < png.channels; ++c) on = on || png.pixels[png.channels * i + c] != 0;
+    out.data[i] = on ? 255 : 0;
+  }
+  return out;
+}
+
+Rgb8 ReadJpegRgb(const std::string& path) {
+  const std::vector<uint8_t> bytes = ReadFileBytes(path);
+  tjhandle tj = tjInitDecompress();
+  int w = 0, h = 0, sub = 0, cs = 0;
+  if (tjDecompressHeader3(tj, bytes.data(), bytes.size(), &w, &h, &sub, &cs) != 0) {
+    tjDestroy(tj);
+    throw ImageError(path + ": not a readable JPEG");
+  }
+  Rgb8 out;
+  out.width = w;
+  out.height = h;
+  out.data.resize(static_cast<size_t>(w) * h * 3);
+  const int rc = tjDecompress2(tj, bytes.data(), bytes.size(), out.data.data(), w, 0, h, TJPF_RGB, 0);
+  tjDestroy(tj);
+  if (rc != 0) throw ImageError(path + ": corrupt JPEG");
+  return out;
+}
+
+}  // namespace aurora::image

@@ -1,0 +1,36 @@
+#pragma once
+
+#include <memory>
+
+#include "common/mesh/object_library.h"
+#include "common/proto/sim_scene.pb.h"
+#include "services/camera/camera_source.h"
+#include "services/camera/sim_renderer.h"
+
+namespace aurora::camera {
+
+// The simulated rig as a camera: the scene's object held by the hand model, rendered at the
+// pose and joints the hand reports (before the first hand state: the object at rest in the
+// hold pose).
+class SimSource : public CameraSource {
+ public:
+  SimSource(const config::Rig& rig, const config::SimSceneOptions& scene,
+            const std::string& scene_path, const config::SimCameraOptions& options);
+
+  bool Next(int64_t seq, const std::optional<HandSnapshot>& hand, uint64_t noise_seed,
+            CameraFrame* out) override;
+  int8_t kind() const override;
+
+  const mesh::ObjectModel& object() const { return object_; }
+  const sim::HandModel& hand_model() const { return *hand_model_; }
+  HandSnapshot RestingHand() const;
+
+ private:
+  mesh::ObjectModel object_;
+  std::unique_ptr<sim::HandModel> hand_model_;
+  std::unique_ptr<SimRenderer> renderer_;
+  Eigen::Quaterniond q_WO_initial_ = Eigen::Quaterniond::Identity();
+  SimFrame frame_;  // reused buffers
+};
+
+}  // namespace aurora::camera
