@@ -6,6 +6,11 @@ target_compile_definitions(aurora-bench-bus PRIVATE AURORA_CONFIG_DIR_FOR_BENCH=
 aurora_warnings(aurora-bench-bus)
 
 add_executable(aurora-bench-camera camera_bench.cc)
-target_link_libraries(aurora-bench-camera PRIVATE aurora_camera)
+target_link_libraries(aurora-bench-camera PRIVATE aurora_camera aurora_hand)
 target_compile_definitions(aurora-bench-camera PRIVATE AURORA_CONFIG_DIR_FOR_BENCH="${AURORA_CONFIG_DIR}")
 aurora_warnings(aurora-bench-camera)
+
+add_executable(aurora-bench-realtime realtime_bench.cc)
+target_link_libraries(aurora-bench-realtime PRIVATE aurora_camera aurora_hand aurora_tracker)
+target_compile_definitions(aurora-bench-realtime PRIVATE AURORA_CONFIG_DIR_FOR_BENCH="${AURORA_CONFIG_DIR}")
+aurora_warnings(aurora-bench-realtime)

@@ -14,6 +14,8 @@
 #include "services/camera/camera_service.h"
 #include "services/camera/sim_renderer.h"
 #include "services/camera/sim_source.h"
+#include "services/hand/hand_backend.h"
+#include "common/config/config_loader.h"
 
 namespace {
 
@@ -101,10 +103,23 @@ int main() {
   }
   std::printf("worst object: %.0f frames/s raw, %.0f frames/s compressed (target >= 100)\n",
               worst_raw_fps, worst_compressed_fps);
-  char tail[200];
+  // The sim hand's control tick (motion with slip, gait, 16 tactile channels) while rotating.
+  const std::string hand_config = std::string(AURORA_CONFIG_DIR_FOR_BENCH) + "/hand.pbtxt";
+  const auto hand_options = aurora::config::LoadConfig<aurora::config::HandOptions>(hand_config);
+  auto backend = aurora::hand::MakeHandBackend(hand_options, hand_config);
+  const double dt = 1.0 / hand_options.control_rate_hz();
+  constexpr int kTicks = 3000;
+  backend->StartSegment(aurora::sim::Axis::kPosZ, kTicks * dt + 1);
+  const double t0 = aurora::bus::MonotonicSeconds();
+  for (int i = 0; i < kTicks; ++i) backend->Step(dt);
+  const double tick_us = 1e6 * (aurora::bus::MonotonicSeconds() - t0) / kTicks;
+  std::printf("sim hand: %.1f us per control tick -> %.0f ticks/s (rig rate %.0f Hz)\n", tick_us,
+              1e6 / tick_us, hand_options.control_rate_hz());
+  char tail[300];
   std::snprintf(tail, sizeof(tail),
-                "},\"min_raw_fps\":%.1f,\"min_compressed_fps\":%.1f,\"target_fps\":100}",
-                worst_raw_fps, worst_compressed_fps);
+                "},\"min_raw_fps\":%.1f,\"min_compressed_fps\":%.1f,\"target_fps\":100,"
+                "\"hand_tick_us\":%.2f,\"hand_ticks_per_s\":%.0f}",
+                worst_raw_fps, worst_compressed_fps, tick_us, 1e6 / tick_us);
   std::printf("%s%s\n", json.c_str(), tail);
   return 0;
 }

@@ -26,15 +26,10 @@ aurora_warnings(aurora_mesh)
 
 # Simulation models shared by the sim camera and the sim hand (hand geometry, motion).
 file(GLOB AURORA_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cc)
-if(AURORA_SIM_SOURCES)  # TEMP while the sim sources are being written
 add_library(aurora_sim STATIC ${AURORA_SIM_SOURCES})
 target_include_directories(aurora_sim PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(aurora_sim PUBLIC aurora_mesh aurora_proto Eigen3::Eigen)
+target_link_libraries(aurora_sim PUBLIC aurora_common aurora_mesh aurora_proto Eigen3::Eigen)
 aurora_warnings(aurora_sim)
-else()
-add_library(aurora_sim INTERFACE)
-target_link_libraries(aurora_sim INTERFACE aurora_mesh aurora_proto Eigen3::Eigen)
-endif()
 
 # Image codecs (PNG via libpng, JPEG via libjpeg-turbo) and their wire conversions.
 file(GLOB AURORA_IMAGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/image/*.cc)

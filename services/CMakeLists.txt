@@ -15,6 +15,6 @@ endfunction()
 
 aurora_service(camera LIBS aurora_sim aurora_image embree)
 aurora_service(hand LIBS aurora_sim)
-aurora_service(tracker)
+aurora_service(tracker LIBS aurora_image)
 aurora_service(fusion)
 aurora_service(planner)

@@ -1,10 +1,14 @@
 #include "services/camera/camera_service.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "common/bus/channels.h"
 #include "common/bus/clock.h"
 #include "common/config/config_loader.h"
 #include "common/geometry/pose.h"
 #include "common/proto/sim_scene.pb.h"
+#include "common/sim/sim_scene.h"
 
 namespace aurora::camera {
 namespace {
@@ -19,9 +23,10 @@ uint64_t FrameSeed(uint64_t seed, int64_t n) {
 
 uint64_t SceneSeed(const config::CameraOptions& options, const std::string& config_path) {
   if (options.source() != config::CameraOptions::SIM) return 0;
-  return config::LoadConfig<config::SimSceneOptions>(
-             config::ResolveConfigPath(config_path, options.sim().sim_scene_file()))
-      .seed();
+  const uint64_t scene_seed = config::LoadConfig<config::SimSceneOptions>(
+                                  config::ResolveConfigPath(config_path, options.sim().sim_scene_file()))
+                                  .seed();
+  return sim::DeriveSeed(scene_seed, "depth_noise");
 }
 
 }  // namespace
@@ -90,6 +95,7 @@ CameraService::CameraService(const config::CameraOptions& options,
         channels::kHandState, [this](const aurora::hand_state_t& s) { OnHandState(s); });
   }
   if (options_.clock() == config::CameraOptions::REAL_TIME) {
+    start_s_ = bus::MonotonicSeconds() + 1.0 / options_.frame_rate_hz();
     timer_ = context_.loop->AddPeriodic(1.0 / options_.frame_rate_hz(), [this] { OnTimer(); });
   }
 }
@@ -107,7 +113,7 @@ void CameraService::OnHandState(const aurora::hand_state_t& state) {
   // One frame per new tick; a repeated state (the hand waiting) renders nothing new.
   if (state.tick < 0 || state.tick <= last_tick_) return;
   last_tick_ = state.tick;
-  Produce(state.utime, state.tick);
+  Produce(next_seq_, state.utime, state.tick);
 }
 
 void CameraService::OnTimer() {
@@ -116,12 +122,21 @@ void CameraService::OnTimer() {
     timer_ = 0;
     return;
   }
-  Produce(bus::WallClockUtime(), -1);
+  // The simulated camera numbers frames by their slot on the schedule: a slot the loop
+  // missed (overload) leaves a gap in seq, as a dropped frame of a real camera does. The
+  // test pattern and a dataset play every frame.
+  int64_t seq = next_seq_;
+  if (options_.source() == config::CameraOptions::SIM) {
+    const auto slot = static_cast<int64_t>(
+        std::llround((bus::MonotonicSeconds() - start_s_) * options_.frame_rate_hz()));
+    seq = std::max(seq, slot);
+  }
+  Produce(seq, bus::WallClockUtime(), -1);
 }
 
-void CameraService::Produce(int64_t utime, int64_t tick) {
+void CameraService::Produce(int64_t seq, int64_t utime, int64_t tick) {
   const double t0 = bus::MonotonicSeconds();
-  const int64_t seq = next_seq_++;
+  next_seq_ = seq + 1;
   try {
     if (!source_->Next(seq, hand_, FrameSeed(seed_, tick >= 0 ? tick : seq), &frame_)) return;
     const aurora::rgbd_frame_t msg =

@@ -34,7 +34,7 @@ class CameraService {
  private:
   void OnTimer();
   void OnHandState(const aurora::hand_state_t& state);
-  void Produce(int64_t utime, int64_t tick);
+  void Produce(int64_t seq, int64_t utime, int64_t tick);
 
   const config::CameraOptions options_;
   bus::ServiceContext context_;
@@ -45,6 +45,7 @@ class CameraService {
   std::optional<HandSnapshot> hand_;
   int64_t last_tick_ = -1;
   int64_t next_seq_ = 0;
+  double start_s_ = 0;  // REAL_TIME: frame k is due at start_s_ + k / frame_rate_hz
   CameraFrame frame_;
   int64_t& frames_counter_;
   int64_t& source_errors_;

@@ -22,10 +22,10 @@ std::unique_ptr<CameraSource> MakeCameraSource(const config::CameraOptions& opti
       if (!options.has_sim()) {
         throw config::ConfigError(config_path + ": source: SIM needs a 'sim { sim_scene_file: ... }' block");
       }
-      const std::string scene_path =
-          config::ResolveConfigPath(config_path, options.sim().sim_scene_file());
-      const auto scene = config::LoadConfig<config::SimSceneOptions>(scene_path);
-      return std::make_unique<SimSource>(rig, scene, scene_path, options.sim());
+      return std::make_unique<SimSource>(
+          rig,
+          sim::LoadSimScene(config::ResolveConfigPath(config_path, options.sim().sim_scene_file())),
+          options.sim());
     }
     case config::CameraOptions::DATASET:
       if (!options.has_dataset()) {

@@ -3,7 +3,7 @@
 #include <memory>
 
 #include "common/mesh/object_library.h"
-#include "common/proto/sim_scene.pb.h"
+#include "common/sim/sim_scene.h"
 #include "services/camera/camera_source.h"
 #include "services/camera/sim_renderer.h"
 
@@ -14,22 +14,20 @@ namespace aurora::camera {
 // hold pose).
 class SimSource : public CameraSource {
  public:
-  SimSource(const config::Rig& rig, const config::SimSceneOptions& scene,
-            const std::string& scene_path, const config::SimCameraOptions& options);
+  SimSource(const config::Rig& rig, sim::SimScene scene, const config::SimCameraOptions& options);
 
   bool Next(int64_t seq, const std::optional<HandSnapshot>& hand, uint64_t noise_seed,
             CameraFrame* out) override;
   int8_t kind() const override;
 
-  const mesh::ObjectModel& object() const { return object_; }
+  const mesh::ObjectModel& object() const { return scene_.object; }
   const sim::HandModel& hand_model() const { return *hand_model_; }
   HandSnapshot RestingHand() const;
 
  private:
-  mesh::ObjectModel object_;
+  sim::SimScene scene_;
   std::unique_ptr<sim::HandModel> hand_model_;
   std::unique_ptr<SimRenderer> renderer_;
-  Eigen::Quaterniond q_WO_initial_ = Eigen::Quaterniond::Identity();
   SimFrame frame_;  // reused buffers
 };
 

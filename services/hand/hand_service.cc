@@ -1,35 +1,255 @@
 #include "services/hand/hand_service.h"
 
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
 #include "common/bus/channels.h"
 #include "common/bus/clock.h"
+#include "common/config/config_loader.h"
+#include "common/geometry/pose.h"
 
 namespace aurora::hand {
+namespace {
 
-HandService::HandService(const config::HandOptions& options, const bus::ServiceContext& context)
-    : options_(options),
-      context_(context),
-      commands_received_(context.status->Counter("commands_received")),
-      states_published_(context.status->Counter("states_published")) {
-  context_.bus->Subscribe<aurora::hand_command_t>(
-      channels::kHandCommand, [this](const aurora::hand_command_t& c) { OnCommand(c); });
-  timer_ = context_.loop->AddPeriodic(1.0 / options_.control_rate_hz(), [this] { PublishState(); });
+// Consistency of the options beyond single-field ranges; returns them.
+// @throws config::ConfigError
+const config::HandOptions& Checked(const config::HandOptions& o, const std::string& config_path) {
+  if (!o.has_clock() || o.clock() == config::HandOptions::CLOCK_UNSPECIFIED) {
+    throw config::ConfigError(config_path +
+                              ": missing required field 'clock' (one of REAL_TIME, LOCKSTEP)");
+  }
+  if (o.backend() == config::HandOptions::SIM && o.sim_scene_file().empty()) {
+    throw config::ConfigError(config_path +
+                              ": missing required field 'sim_scene_file' (backend SIM needs the "
+                              "simulated scene, e.g. \"sim_scene.pbtxt\")");
+  }
+  if (o.min_segment_duration_s() > o.max_segment_duration_s()) {
+    throw config::ConfigError(config_path + ": min_segment_duration_s (" +
+                              std::to_string(o.min_segment_duration_s()) +
+                              " s) exceeds max_segment_duration_s (" +
+                              std::to_string(o.max_segment_duration_s()) + " s)");
+  }
+  if (o.clock() == config::HandOptions::LOCKSTEP &&
+      o.watchdog_timeout_s() <= o.segment_duration_s()) {
+    throw config::ConfigError(config_path +
+                              ": field 'watchdog_timeout_s': in LOCKSTEP only commands feed the "
+                              "watchdog, so it must exceed segment_duration_s (" +
+                              std::to_string(o.segment_duration_s()) + " s), got " +
+                              std::to_string(o.watchdog_timeout_s()) + " s");
+  }
+  return o;
 }
 
-HandService::~HandService() { context_.loop->Cancel(timer_); }
+}  // namespace
 
-void HandService::OnCommand(const aurora::hand_command_t&) { ++commands_received_; }
+HandCommand FromLcm(const aurora::hand_command_t& msg) {
+  HandCommand c;
+  c.utime = msg.utime;
+  c.seq = msg.seq;
+  c.source = msg.source;
+  c.axis = msg.axis;
+  c.segment_duration_s = msg.segment_duration_s;
+  return c;
+}
 
-void HandService::PublishState() {
+void ToLcm(const HandReading& r, aurora::hand_state_t* msg) {
+  for (int i = 0; i < sim::kNumJoints; ++i) msg->joint_position_rad[i] = r.joint_position_rad[i];
+  for (int i = 0; i < sim::kNumTactile; ++i) msg->tactile[i] = r.tactile[i];
+  msg->segment_progress = static_cast<float>(r.segment_progress);
+  msg->segment_done = r.segment_done;
+  msg->has_truth = r.has_truth;
+  geometry::ToLcm(r.X_WO_true, msg->utime, &msg->X_WO_true);
+}
+
+HandService::HandService(const config::HandOptions& options, const bus::ServiceContext& context)
+    : options_(Checked(options, context.config_path)),
+      context_(context),
+      safety_(options),
+      backend_(MakeHandBackend(options, context.config_path)),
+      period_s_(1.0 / options.control_rate_hz()),
+      commands_received_(context.status->Counter("commands_received")),
+      commands_accepted_(context.status->Counter("commands_accepted")),
+      commands_refused_(context.status->Counter("commands_refused")),
+      watchdog_stops_(context.status->Counter("watchdog_stops")),
+      lockstep_timeouts_(context.status->Counter("lockstep_timeouts")),
+      ticks_(context.status->Counter("ticks")),
+      states_published_(context.status->Counter("states_published")) {
+  for (int i = 1; i < kNumRefusals; ++i) {
+    refused_by_reason_[i] =
+        &context.status->Counter(std::string("refused_") + RefusalName(static_cast<Refusal>(i)));
+  }
+  context_.bus->Subscribe<aurora::hand_command_t>(
+      channels::kHandCommand, [this](const aurora::hand_command_t& c) { OnCommand(c); });
+  if (lockstep()) {
+    context_.bus->Subscribe<aurora::object_pose_t>(
+        channels::kObjectPose, [this](const aurora::object_pose_t& p) { OnPose(p); });
+    timer_ = context_.loop->AddOneShot(0.0, [this] { PublishFirstTick(); });
+  } else {
+    context_.bus->Subscribe<aurora::service_status_t>(
+        channels::kStatus, [this](const aurora::service_status_t& s) { OnHeartbeat(s); });
+    timer_ = context_.loop->AddPeriodic(period_s_, [this] { RealTimeTick(); });
+  }
+}
+
+HandService::~HandService() {
+  context_.loop->Cancel(timer_);
+  context_.loop->Cancel(timeout_timer_);
+}
+
+int64_t HandService::TickUtime(int64_t tick) const {
+  return options_.sim_start_utime() +
+         std::llround(static_cast<double>(tick) * 1e6 / options_.control_rate_hz());
+}
+
+int64_t HandService::NowUtime() const {
+  if (!lockstep()) return bus::WallClockUtime();
+  return TickUtime(tick_ < 0 ? 0 : tick_);
+}
+
+void HandService::OnCommand(const aurora::hand_command_t& msg) {
+  ++commands_received_;
+  const HandCommand command = FromLcm(msg);
+  const Verdict verdict = safety_.Submit(command, NowUtime());
+  if (verdict.accepted) {
+    command_seq_ = command.seq;
+    command_axis_ = static_cast<int8_t>(command.axis);
+    if (command.axis == aurora::hand_command_t::AXIS_STOP) {
+      backend_->Stop();
+    } else {
+      backend_->StartSegment(static_cast<sim::Axis>(command.axis), verdict.segment_duration_s);
+    }
+  } else {
+    context_.status->ReportError("refused " + verdict.why);
+  }
+  SyncCounters();
+  if (lockstep()) {
+    pending_ = true;  // the next tick shows the outcome, even of a refusal
+    MaybeAdvanceLockstep();
+  }
+}
+
+void HandService::OnHeartbeat(const aurora::service_status_t& msg) {
+  if (msg.state == aurora::service_status_t::STATE_STOPPING ||
+      msg.state == aurora::service_status_t::STATE_FAULT) {
+    return;  // a source on its way out is no longer in command
+  }
+  safety_.OnHeartbeat(msg.service, NowUtime());
+}
+
+void HandService::EngageEstop(const std::string& reason) {
+  safety_.EngageEstop(reason);
+  backend_->Stop();
+  context_.status->ReportError(safety_.stop_reason());
+  if (lockstep()) {
+    pending_ = true;
+    MaybeAdvanceLockstep();
+  }
+}
+
+void HandService::ReleaseEstop() {
+  if (!safety_.ReleaseEstop()) return;
+  if (lockstep()) {
+    pending_ = true;
+    MaybeAdvanceLockstep();
+  }
+}
+
+void HandService::Advance(int64_t now_utime) {
+  if (safety_.CheckWatchdog(now_utime)) {
+    backend_->Stop();
+    command_axis_ = aurora::hand_command_t::AXIS_STOP;
+    context_.status->ReportError(safety_.stop_reason());
+  }
+  const bool was_rotating = backend_->reading().rotating;
+  backend_->Step(period_s_);
+  const HandReading& r = backend_->reading();
+  if (was_rotating && r.segment_done) safety_.OnSegmentDone();
+  if (!r.fault.empty() && safety_.mode() != HandMode::kFault) {
+    safety_.SetFault(r.fault);
+    backend_->Stop();
+    context_.status->ReportError(safety_.stop_reason());
+  }
+  ++ticks_;
+  SyncCounters();
+}
+
+void HandService::RealTimeTick() {
+  const int64_t now = bus::WallClockUtime();
+  Advance(now);
+  PublishState(now, -1);
+}
+
+void HandService::PublishFirstTick() {
+  tick_ = 0;
+  acked_ = false;
+  pending_ = false;
+  PublishState(TickUtime(0), 0);
+  ArmLockstepTimeout();
+  MaybeAdvanceLockstep();  // a command may already have come
+}
+
+void HandService::OnPose(const aurora::object_pose_t& msg) {
+  if (tick_ < 0 || acked_ || msg.utime < TickUtime(tick_)) return;
+  acked_ = true;
+  context_.loop->Cancel(timeout_timer_);
+  MaybeAdvanceLockstep();
+}
+
+void HandService::MaybeAdvanceLockstep() {
+  if (tick_ < 0 || !acked_) return;
+  if (!backend_->reading().rotating && !pending_) return;  // wait for a command
+  // The watchdog and the motion cover [t_k, t_k+1].
+  Advance(TickUtime(tick_));
+  ++tick_;
+  acked_ = false;
+  pending_ = false;
+  PublishState(TickUtime(tick_), tick_);
+  ArmLockstepTimeout();
+}
+
+void HandService::ArmLockstepTimeout() {
+  context_.loop->Cancel(timeout_timer_);
+  timeout_timer_ =
+      context_.loop->AddOneShot(options_.lockstep_timeout_s(), [this] { OnLockstepTimeout(); });
+}
+
+void HandService::OnLockstepTimeout() {
+  if (acked_) return;
+  ++lockstep_timeouts_;
+  std::ostringstream why;
+  why << "lockstep: frame of tick " << tick_ << " (utime " << TickUtime(tick_)
+      << ") not consumed within " << options_.lockstep_timeout_s() << " s (no object_pose_t on "
+      << channels::kObjectPose << ") — is the camera or the tracker running? Going on without it.";
+  context_.status->ReportError(why.str());
+  std::fprintf(stderr, "[hand] %s\n", why.str().c_str());
+  acked_ = true;
+  MaybeAdvanceLockstep();
+}
+
+void HandService::PublishState(int64_t utime, int64_t tick) {
+  const HandReading& r = backend_->reading();
   aurora::hand_state_t state{};
-  state.utime = bus::WallClockUtime();
+  state.utime = utime;
   state.seq = seq_++;
-  state.mode = aurora::hand_state_t::MODE_IDLE;
-  state.backend = "sim";
-  state.axis = aurora::hand_command_t::AXIS_STOP;
-  state.command_seq = -1;
-  state.X_WO_true.q_AB_wxyz[0] = 1.0;
-  state.tick = -1;
+  state.mode = static_cast<int8_t>(safety_.mode());
+  state.backend = backend_->name();
+  ToLcm(r, &state);
+  state.axis = r.rotating || r.segment_done ? command_axis_ : aurora::hand_command_t::AXIS_STOP;
+  state.command_seq = command_seq_;
+  state.commands_refused = static_cast<int32_t>(safety_.refused());
+  state.last_refusal = safety_.last_refusal();
+  state.fault_reason = safety_.stop_reason();
+  state.tick = tick;
   if (context_.bus->Publish(channels::kHandState, state)) ++states_published_;
+}
+
+void HandService::SyncCounters() {
+  commands_accepted_ = safety_.accepted();
+  commands_refused_ = safety_.refused();
+  for (int i = 1; i < kNumRefusals; ++i)
+    *refused_by_reason_[i] = safety_.refused(static_cast<Refusal>(i));
+  watchdog_stops_ = safety_.watchdog_stops();
 }
 
 }  // namespace aurora::hand

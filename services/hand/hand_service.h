@@ -1,31 +1,104 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <string>
 
 #include "aurora/hand_command_t.hpp"
 #include "aurora/hand_state_t.hpp"
+#include "aurora/object_pose_t.hpp"
+#include "aurora/service_status_t.hpp"
 #include "common/bus/service_context.h"
+#include "services/hand/hand_backend.h"
 #include "services/hand/proto/hand_options.pb.h"
+#include "services/hand/safety_layer.h"
 
 namespace aurora::hand {
 
-// The hand service: publishes hand_state_t on AURORA_HAND_STATE at control_rate_hz and
-// receives hand_command_t on AURORA_HAND_CMD. The sim motion backend and the safety layer
-// (command validation, watchdog) are not built yet: the hand stays IDLE and counts commands.
+// Wire conversions (pure functions).
+HandCommand FromLcm(const aurora::hand_command_t& msg);
+void ToLcm(const HandReading& reading, aurora::hand_state_t* msg);
+
+// The hand service: hand_command_t on AURORA_HAND_CMD, judged by the safety layer, drive a
+// backend (sim now); hand_state_t goes out on AURORA_HAND_STATE once per control tick.
+//
+// REAL_TIME: a loop timer at control_rate_hz; each tick checks the watchdog, advances the
+// backend by one period and publishes (utime = wall clock, tick = -1). Heartbeats of the
+// command source (service_status_t on AURORA_STATUS) keep the watchdog quiet.
+//
+// LOCKSTEP: the hand is the clock. Tick k has utime sim_start_utime + round(k 1e6 / rate).
+// The state of tick 0 goes out on the loop's first turn. After publishing tick k the hand
+// waits for its acknowledgement: an object_pose_t on AURORA_OBJECT_POSE with utime >= that of
+// tick k (the camera renders one frame per state and copies its utime; the tracker's pose
+// copies the frame's). With the acknowledgement it advances to tick k+1 (watchdog, one
+// backend period, publish) if a segment is running or a command/e-stop event arrived since
+// tick k was published; otherwise (before the first command, at a segment's end, when
+// stopped) it waits for a command. An acknowledgement that has not come within
+// lockstep_timeout_s of wall-clock time is given up: the status reports it, the counter
+// lockstep_timeouts counts it, and the hand goes on as if it had come. Commands are judged
+// against the utime of the last published tick; the watchdog runs on tick time and counts
+// only commands (heartbeats are wall-clock traffic and would make runs differ).
 class HandService {
  public:
+  // @throws config::ConfigError for a bad scene or inconsistent options.
   HandService(const config::HandOptions& options, const bus::ServiceContext& context);
   ~HandService();
+  HandService(const HandService&) = delete;
+  HandService& operator=(const HandService&) = delete;
+
+  // The e-stop line (a hardware input later; tests now).
+  void EngageEstop(const std::string& reason);
+  void ReleaseEstop();
+
+  const SafetyLayer& safety() const { return safety_; }
+  const HandBackend& backend() const { return *backend_; }
+  int64_t tick() const { return tick_; }  // LOCKSTEP: the last published tick; -1 before
 
  private:
-  void OnCommand(const aurora::hand_command_t& command);
-  void PublishState();
+  bool lockstep() const { return options_.clock() == config::HandOptions::LOCKSTEP; }
+  int64_t TickUtime(int64_t tick) const;
+  int64_t NowUtime() const;  // the hand's clock
+
+  void OnCommand(const aurora::hand_command_t& msg);
+  void OnHeartbeat(const aurora::service_status_t& msg);
+  void OnPose(const aurora::object_pose_t& msg);
+
+  // One control period: watchdog, backend step, segment end, fault.
+  void Advance(int64_t now_utime);
+  void RealTimeTick();
+  // LOCKSTEP.
+  void PublishFirstTick();
+  void MaybeAdvanceLockstep();
+  void OnLockstepTimeout();
+  void ArmLockstepTimeout();
+
+  void PublishState(int64_t utime, int64_t tick);
+  void SyncCounters();
 
   const config::HandOptions options_;
   bus::ServiceContext context_;
+  SafetyLayer safety_;
+  std::unique_ptr<HandBackend> backend_;
+  const double period_s_;
+
   bus::EventLoop::TimerId timer_ = 0;
+  bus::EventLoop::TimerId timeout_timer_ = 0;
   int64_t seq_ = 0;
+  int64_t command_seq_ = -1;  // of the command being executed
+  int8_t command_axis_ = aurora::hand_command_t::AXIS_STOP;
+
+  // LOCKSTEP.
+  int64_t tick_ = -1;
+  bool acked_ = false;    // the last published tick was consumed (or given up)
+  bool pending_ = false;  // a command or e-stop event since the last published tick
+
   int64_t& commands_received_;
+  int64_t& commands_accepted_;
+  int64_t& commands_refused_;
+  int64_t* refused_by_reason_[kNumRefusals] = {};
+  int64_t& watchdog_stops_;
+  int64_t& lockstep_timeouts_;
+  int64_t& ticks_;
   int64_t& states_published_;
 };
 

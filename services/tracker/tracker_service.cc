@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "common/bus/channels.h"
+#include "common/image/codecs.h"
 
 namespace aurora::tracker {
 namespace {
@@ -43,7 +44,7 @@ std::string CheckImage(const aurora::image_t& img, const char* name) {
 std::string CheckFrame(const aurora::rgbd_frame_t& frame) {
   std::string why = CheckImage(frame.color, "color");
   if (why.empty()) why = CheckImage(frame.depth, "depth");
-  if (why.empty() && frame.has_truth) why = CheckImage(frame.mask_true, "mask_true");
+  if (why.empty() && frame.mask_true.width_px > 0) why = CheckImage(frame.mask_true, "mask_true");
   return why;
 }
 
@@ -82,8 +83,11 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
   if (frame.has_truth) {
     pose.X_CO = frame.X_CO_true;
     pose.status = aurora::object_pose_t::STATUS_TRACKING;
-    pose.visible_area_px = static_cast<int32_t>(std::count_if(
-        frame.mask_true.data.begin(), frame.mask_true.data.end(), [](uint8_t m) { return m; }));
+    if (frame.mask_true.width_px > 0) {
+      const image::Mask8 mask = image::DecodeMask(frame.mask_true);
+      pose.visible_area_px = static_cast<int32_t>(
+          std::count_if(mask.data.begin(), mask.data.end(), [](uint8_t m) { return m != 0; }));
+    }
   } else {
     pose.status = aurora::object_pose_t::STATUS_LOST;
     pose.X_CO.q_AB_wxyz[0] = 1.0;

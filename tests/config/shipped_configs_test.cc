@@ -9,6 +9,7 @@
 
 #include "common/config/config_loader.h"
 #include "common/config/rig_calibration.h"
+#include "common/proto/sim_scene.pb.h"
 #include "services/camera/proto/camera_options.pb.h"
 #include "services/fusion/proto/fusion_options.pb.h"
 #include "services/hand/proto/hand_options.pb.h"
@@ -37,12 +38,16 @@ TEST(ShippedConfigsTest, EveryConfigFileLoadsAsTheTypeItsHeaderNames) {
   const std::map<std::string, std::string> expected_type = {
       {"camera.pbtxt", CameraOptions::descriptor()->full_name()},
       {"camera_rig.pbtxt", CameraOptions::descriptor()->full_name()},
+      {"camera_lockstep.pbtxt", CameraOptions::descriptor()->full_name()},
+      {"camera_test_pattern.pbtxt", CameraOptions::descriptor()->full_name()},
+      {"hand_lockstep.pbtxt", HandOptions::descriptor()->full_name()},
       {"hand.pbtxt", HandOptions::descriptor()->full_name()},
       {"hand_rig.pbtxt", HandOptions::descriptor()->full_name()},
       {"tracker.pbtxt", TrackerOptions::descriptor()->full_name()},
       {"fusion.pbtxt", FusionOptions::descriptor()->full_name()},
       {"planner.pbtxt", PlannerOptions::descriptor()->full_name()},
       {"rig_calibration.pbtxt", RigCalibration::descriptor()->full_name()},
+      {"sim_scene.pbtxt", SimSceneOptions::descriptor()->full_name()},
   };
   const std::vector<std::string> files = ShippedConfigs();
   ASSERT_GE(files.size(), expected_type.size());

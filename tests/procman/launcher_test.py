@@ -332,7 +332,7 @@ class LauncherTest(unittest.TestCase):
                 self.assertIn('"/opt/aurora/bin/aurora-hand", "--config", '
                               f'"/etc/aurora/{hand_config}"', result.stdout)
                 self.assertIn("start order: recording/logger, pipeline/tracker, "
-                              "pipeline/fusion, pipeline/planner, rig/hand, rig/camera",
+                              "pipeline/fusion, pipeline/planner, rig/camera, rig/hand",
                               result.stdout)
                 self.assertFalse(logs.exists(), "--check must not create the run folder")
 

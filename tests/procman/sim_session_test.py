@@ -99,7 +99,7 @@ class SimSessionTest(unittest.TestCase):
         manifest = json.load(open(os.path.join(self.run_dir, "manifest.json")))
         start = [c.split("/")[-1] for c in manifest["start_order"]]
         stop = [e["cmd"].split("/")[-1] for e in manifest["stop_order"]]
-        self.assertEqual(start, ["logger", "tracker", "fusion", "planner", "hand", "camera"])
+        self.assertEqual(start, ["logger", "tracker", "fusion", "planner", "camera", "hand"])
         self.assertEqual(stop, list(reversed(start)))
         self.assertEqual(manifest["commands"]["rig/camera"]["start_count"], 2)
         self.assertIn("commit", manifest["git"])

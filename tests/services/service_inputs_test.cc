@@ -17,9 +17,10 @@ class HandServiceTest : public testing::ServiceFixture<hand::HandService, config
 
 TEST_F(HandServiceTest, PublishesStateAtTheControlRateAndSurvivesGarbage) {
   auto states = Capture<aurora::hand_state_t>(channels::kHandState);
-  Start("backend: SIM\ncontrol_rate_hz: 100\nsegment_duration_s: 6\n");
+  Start("backend: SIM\ncontrol_rate_hz: 100\nsegment_duration_s: 6\n"
+        "sim_scene_file: \"sim_scene.pbtxt\"\nclock: REAL_TIME\n");
   PublishBytes(channels::kHandCommand, Garbage());
-  aurora::hand_command_t c{};
+  aurora::hand_command_t c{};  // utime 0: stale, refused
   c.seq = 1;
   c.axis = aurora::hand_command_t::AXIS_POS_Z;
   Publish(channels::kHandCommand, c);
@@ -30,6 +31,7 @@ TEST_F(HandServiceTest, PublishesStateAtTheControlRateAndSurvivesGarbage) {
   EXPECT_EQ(states->back().mode, aurora::hand_state_t::MODE_IDLE);
   EXPECT_EQ(service_bus_.counters().decode_failures, 1);
   EXPECT_EQ(status_->CounterValue("commands_received"), 1);
+  EXPECT_EQ(status_->CounterValue("refused_stale"), 1);
 }
 
 class FusionServiceTest

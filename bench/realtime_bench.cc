@@ -1,0 +1,115 @@
+// aurora bench realtime [SECONDS]: the simulated rig in real time — the camera (SIM,
+// compressed) with the hand and the tracker on one in-process bus and one thread (the
+// worst case: in a session each is its own process) — and how many frames arrive on time
+// at 30 Hz. A frame k is on time when it arrives within a quarter period of t0 + k T (t0:
+// the median offset); a frame missing from the sequence counts as not on time.
+// Target (issue 3): >= 99.5 % of the frames on time over 30 s.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "common/bus/allocator_tuning.h"
+#include "common/bus/bus.h"
+#include "common/bus/channels.h"
+#include "common/bus/clock.h"
+#include "common/bus/event_loop.h"
+#include "common/bus/status_reporter.h"
+#include "common/config/config_loader.h"
+#include "services/camera/camera_service.h"
+#include "services/hand/hand_service.h"
+#include "services/tracker/tracker_service.h"
+
+namespace {
+
+template <class Service, class Options>
+struct Hosted {
+  Hosted(lcm::LCM* lcm, aurora::bus::EventLoop* loop, const std::string& name,
+         const std::string& config_path)
+      : bus(lcm, aurora::bus::BusOptions{name, 5, 100}),
+        status(name, 1.0, &bus, loop),
+        service(aurora::config::LoadConfig<Options>(config_path),
+                aurora::bus::ServiceContext{config_path, &bus, loop, &status}) {}
+  aurora::bus::Bus bus;
+  aurora::bus::StatusReporter status;
+  Service service;
+};
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<size_t>(p * (v.size() - 1))];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const double seconds = argc > 1 ? std::atof(argv[1]) : 30.0;
+  aurora::bus::KeepLargeBuffersInHeap();
+  const std::string dir = AURORA_CONFIG_DIR_FOR_BENCH;
+  lcm::LCM lcm("memq://");
+  aurora::bus::EventLoop loop(&lcm);
+  Hosted<aurora::hand::HandService, aurora::config::HandOptions> hand(&lcm, &loop, "hand",
+                                                                        dir + "/hand.pbtxt");
+  Hosted<aurora::tracker::TrackerService, aurora::config::TrackerOptions> tracker(
+      &lcm, &loop, "tracker", dir + "/tracker.pbtxt");
+  Hosted<aurora::camera::CameraService, aurora::config::CameraOptions> camera(
+      &lcm, &loop, "camera", dir + "/camera.pbtxt");
+  const auto options = aurora::config::LoadConfig<aurora::config::CameraOptions>(dir + "/camera.pbtxt");
+  const double period_s = 1.0 / options.frame_rate_hz();
+
+  aurora::bus::Bus probe(&lcm, aurora::bus::BusOptions{"probe", 5, 100});
+  std::vector<std::pair<int64_t, double>> arrivals;
+  int64_t poses = 0;
+  probe.Subscribe<aurora::rgbd_frame_t>(aurora::channels::kRgbd, [&](const aurora::rgbd_frame_t& f) {
+    arrivals.emplace_back(f.seq, aurora::bus::MonotonicSeconds());
+  });
+  probe.Subscribe<aurora::object_pose_t>(aurora::channels::kObjectPose,
+                                         [&](const aurora::object_pose_t&) { ++poses; });
+  loop.RunFor(seconds);
+
+  // The schedule t0 + k T, with t0 the median offset (robust to a slow first frame).
+  int64_t expected = 0;
+  int64_t on_time = 0;
+  std::vector<double> lateness_ms;
+  if (!arrivals.empty()) {
+    std::vector<double> offsets;
+    for (const auto& [seq, t] : arrivals) offsets.push_back(t - seq * period_s);
+    const double t0 = Percentile(offsets, 0.5);
+    expected = arrivals.back().first - arrivals.front().first + 1;
+    for (const auto& [seq, t] : arrivals) {
+      const double late = t - (t0 + seq * period_s);
+      lateness_ms.push_back(1e3 * late);
+      if (std::abs(late) <= period_s / 4) ++on_time;
+    }
+  }
+  std::vector<double> gaps_ms;
+  for (size_t i = 1; i < arrivals.size(); ++i) {
+    gaps_ms.push_back(1e3 * (arrivals[i].second - arrivals[i - 1].second));
+  }
+  const double share = expected > 0 ? 100.0 * on_time / expected : 0;
+  std::printf("real-time sim rig, %.0f s at %.0f Hz (camera SIM + hand + tracker, one thread)\n",
+              seconds, 1 / period_s);
+  std::printf("  frames expected %lld, received %zu, on time %lld (%.2f %%), poses %lld\n",
+              static_cast<long long>(expected), arrivals.size(), static_cast<long long>(on_time),
+              share, static_cast<long long>(poses));
+  std::printf("  lateness vs schedule: median %.2f ms, p99 %.2f ms, max %.2f ms (tolerance %.1f ms)\n",
+              Percentile(lateness_ms, 0.5), Percentile(lateness_ms, 0.99),
+              Percentile(lateness_ms, 1.0), 1e3 * period_s / 4);
+  std::printf("  frame intervals: p1 %.2f ms, median %.2f ms, p99 %.2f ms, max %.2f ms\n",
+              Percentile(gaps_ms, 0.01), Percentile(gaps_ms, 0.5), Percentile(gaps_ms, 0.99),
+              Percentile(gaps_ms, 1.0));
+  std::printf("  camera: last frame took %lld us; source errors %lld\n",
+              static_cast<long long>(camera.status.CounterValue("last_frame_us")),
+              static_cast<long long>(camera.status.CounterValue("source_errors")));
+  std::printf("{\"bench\":\"realtime\",\"seconds\":%.1f,\"rate_hz\":%.1f,\"expected\":%lld,"
+              "\"received\":%zu,\"on_time\":%lld,\"on_time_pct\":%.3f,\"lateness_p99_ms\":%.3f,"
+              "\"target_pct\":99.5}\n",
+              seconds, 1 / period_s, static_cast<long long>(expected), arrivals.size(),
+              static_cast<long long>(on_time), share, Percentile(lateness_ms, 0.99));
+  return 0;
+}

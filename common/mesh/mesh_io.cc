@@ -1,0 +1,266 @@
+#include "common/mesh/mesh_io.h"
+
+#include <assimp/config.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <assimp/Importer.hpp>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace aurora::mesh {
+namespace {
+
+// Relative tolerances for "degenerate": a side or the area that vanishes against the size.
+constexpr double kFlatSideFraction = 1e-6;
+constexpr double kZeroAreaFraction = 1e-10;
+
+[[noreturn]] void Fail(const std::string& path, const std::string& reason) {
+  throw MeshError("mesh file '" + path + "': " + reason);
+}
+
+// A vertex position as an exact key, so that vertices repeated per face (STL stores every
+// triangle with its own three corners; PLY and OBJ seams split them by normal or UV) are
+// joined by position and a closed surface comes out closed.
+struct PositionKey {
+  uint32_t x, y, z;
+  bool operator==(const PositionKey& o) const { return x == o.x && y == o.y && z == o.z; }
+};
+
+struct PositionKeyHash {
+  size_t operator()(const PositionKey& k) const {
+    uint64_t h = k.x * 0x9E3779B97F4A7C15ull;
+    h ^= (h >> 29) ^ (k.y * 0xBF58476D1CE4E5B9ull);
+    h ^= (h >> 31) ^ (k.z * 0x94D049BB133111EBull);
+    return static_cast<size_t>(h ^ (h >> 32));
+  }
+};
+
+uint32_t FloatBits(float f) {
+  if (f == 0.0f) f = 0.0f;  // -0 and +0 are the same position
+  uint32_t bits;
+  std::memcpy(&bits, &f, sizeof(bits));
+  return bits;
+}
+
+// Appends the triangles of `node` and its children, in the scene's root frame.
+void CollectTriangles(const aiScene& scene, const aiNode& node, const aiMatrix4x4& X_parent,
+                      std::unordered_map<PositionKey, int, PositionKeyHash>* index_of,
+                      TriangleMesh* out) {
+  const aiMatrix4x4 X = X_parent * node.mTransformation;
+  for (unsigned m = 0; m < node.mNumMeshes; ++m) {
+    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[m]];
+    std::vector<int> welded(mesh.mNumVertices, -1);
+    auto weld = [&](unsigned i) {
+      if (welded[i] >= 0) return welded[i];
+      const aiVector3D p = X * mesh.mVertices[i];
+      const PositionKey key{FloatBits(p.x), FloatBits(p.y), FloatBits(p.z)};
+      auto [it, inserted] = index_of->emplace(key, static_cast<int>(out->vertices.size()));
+      if (inserted) out->vertices.emplace_back(p.x, p.y, p.z);
+      welded[i] = it->second;
+      return it->second;
+    };
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices != 3) continue;  // points and lines are not surface
+      const Eigen::Vector3i t(weld(face.mIndices[0]), weld(face.mIndices[1]),
+                              weld(face.mIndices[2]));
+      // A triangle whose corners weld together has no area and would break the topology.
+      if (t[0] == t[1] || t[1] == t[2] || t[2] == t[0]) continue;
+      out->triangles.push_back(t);
+    }
+  }
+  for (unsigned c = 0; c < node.mNumChildren; ++c) {
+    CollectTriangles(scene, *node.mChildren[c], X, index_of, out);
+  }
+}
+
+void CheckUsable(const std::string& path, const TriangleMesh& mesh) {
+  if (mesh.triangles.empty()) Fail(path, "no triangles");
+  for (const Eigen::Vector3f& v : mesh.vertices) {
+    if (!v.allFinite()) Fail(path, "non-finite vertex coordinates");
+  }
+  const MeshStats stats = ComputeStats(mesh);
+  const Eigen::Vector3f size = stats.box.sizes();
+  const double largest = size.maxCoeff();
+  if (!(largest > 0)) Fail(path, "degenerate: all vertices coincide (zero size)");
+  for (int axis = 0; axis < 3; ++axis) {
+    if (size[axis] <= kFlatSideFraction * largest) {
+      Fail(path, std::string("degenerate: flat, the bounding box has a zero-length side (") +
+                     "xyz"[axis] + ")");
+    }
+  }
+  if (stats.area_m2 <= kZeroAreaFraction * largest * largest) {
+    Fail(path, "degenerate: total area is zero (collinear or coincident vertices)");
+  }
+}
+
+void PutU32(uint32_t v, std::string* out) {
+  for (int i = 0; i < 4; ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
+}
+
+// Assimp 5.2's PLY reader drops a '\n' that starts the binary body (the byte after
+// "end_header\n"; assimp issues #3711, #5341), then misreads every element and can crash in
+// post-processing. Whether the installed Assimp does is found out once, on a tiny file.
+bool AssimpDropsLeadingNewlineOfPlyBody() {
+  static const bool drops = [] {
+    std::string ply =
+        "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+        "property float y\nproperty float z\nelement face 1\n"
+        "property list uchar int vertex_indices\nend_header\n";
+    const uint32_t x0_bits = 0x3E80000Au;  // 0.25 + a little: its first byte (LE) is '\n'
+    for (uint32_t bits : {x0_bits, 0u, 0u, 0x3F800000u, 0u, 0u, 0u, 0x3F800000u, 0u}) {
+      PutU32(bits, &ply);
+    }
+    ply.push_back(3);
+    for (uint32_t index : {0u, 1u, 2u}) PutU32(index, &ply);
+    ply.append(16, '\0');  // slack for a reader that is off by one
+    Assimp::Importer importer;
+    const aiScene* scene = importer.ReadFileFromMemory(ply.data(), ply.size(), 0, "ply");
+    if (scene == nullptr || scene->mNumMeshes != 1) return true;
+    const aiMesh& mesh = *scene->mMeshes[0];
+    float x0;
+    std::memcpy(&x0, &x0_bits, sizeof(x0));
+    for (unsigned i = 0; i < mesh.mNumVertices; ++i) {
+      if (mesh.mVertices[i].x == x0) return false;
+    }
+    return true;
+  }();
+  return drops;
+}
+
+// The contents of a binary PLY file whose body starts with '\n', with one more '\n' for
+// Assimp to drop; nullopt for every other file.
+std::optional<std::string> PlyWithNewlineForAssimp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  in.seekg(0, std::ios::end);
+  const auto size = static_cast<size_t>(std::max<std::streamoff>(in.tellg(), 0));
+  in.seekg(0);
+  // The header first (it is short); the whole file only when it needs the fix.
+  std::string contents(std::min<size_t>(size, 1 << 16), '\0');
+  if (!in.read(contents.data(), static_cast<std::streamsize>(contents.size()))) return std::nullopt;
+  if (contents.rfind("ply", 0) != 0) return std::nullopt;
+  const size_t end_header = contents.find("end_header\n");
+  if (end_header == std::string::npos) return std::nullopt;
+  const size_t body = end_header + 11;
+  if (body >= contents.size() || contents[body] != '\n') return std::nullopt;
+  if (contents.rfind("format binary", end_header) == std::string::npos) return std::nullopt;
+  if (!AssimpDropsLeadingNewlineOfPlyBody()) return std::nullopt;
+  const size_t head = contents.size();
+  contents.resize(size);
+  if (!in.read(contents.data() + head, static_cast<std::streamsize>(size - head))) {
+    return std::nullopt;
+  }
+  contents.insert(body, 1, '\n');
+  return contents;
+}
+
+}  // namespace
+
+TriangleMesh LoadMesh(const std::string& path) {
+  {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) Fail(path, "cannot open: is a directory");
+    std::ifstream probe(path, std::ios::binary);
+    if (!probe) Fail(path, std::string("cannot open: ") + std::strerror(errno));
+    if (probe.peek() == std::ifstream::traits_type::eof()) Fail(path, "empty file, no triangles");
+  }
+
+  Assimp::Importer importer;
+  // Only positions matter; without normals and UVs, identical positions can be joined.
+  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS,
+                              aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
+                                  aiComponent_COLORS | aiComponent_TEXCOORDS |
+                                  aiComponent_BONEWEIGHTS | aiComponent_MATERIALS);
+  // Read, then post-process only a scene with faces, validated first: validation refuses
+  // out-of-range indices that would crash the later steps.
+  const aiScene* scene = nullptr;
+  try {
+    if (const auto ply = PlyWithNewlineForAssimp(path)) {
+      scene = importer.ReadFileFromMemory(ply->data(), ply->size(), 0, "ply");
+    } else {
+      scene = importer.ReadFile(path, 0);
+    }
+    if (scene == nullptr) {
+      Fail(path, std::string("unreadable or unknown format (") + importer.GetErrorString() + ")");
+    }
+    bool has_faces = false;
+    for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+      has_faces |= (scene->mMeshes[m]->mPrimitiveTypes &
+                    (aiPrimitiveType_TRIANGLE | aiPrimitiveType_POLYGON)) != 0;
+    }
+    if (scene->mRootNode == nullptr || !has_faces) Fail(path, "no triangles");
+    scene =
+        importer.ApplyPostProcessing(aiProcess_ValidateDataStructure | aiProcess_Triangulate |
+                                     aiProcess_JoinIdenticalVertices | aiProcess_RemoveComponent);
+    if (scene == nullptr) {
+      Fail(path, std::string("invalid mesh data (") + importer.GetErrorString() + ")");
+    }
+  } catch (const MeshError&) {
+    throw;
+  } catch (const std::exception& e) {
+    Fail(path, std::string("unreadable or unknown format (") + e.what() + ")");
+  }
+
+  TriangleMesh mesh;
+  std::unordered_map<PositionKey, int, PositionKeyHash> index_of;
+  CollectTriangles(*scene, *scene->mRootNode, aiMatrix4x4(), &index_of, &mesh);
+  CheckUsable(path, mesh);
+  return mesh;
+}
+
+void SaveMeshPly(const std::string& path, const TriangleMesh& mesh) {
+  std::string data =
+      "ply\n"
+      "format binary_little_endian 1.0\n"
+      "comment aurora::mesh::SaveMeshPly, metres\n"
+      "element vertex " +
+      std::to_string(mesh.vertices.size()) +
+      "\n"
+      "property float x\n"
+      "property float y\n"
+      "property float z\n"
+      "element face " +
+      std::to_string(mesh.triangles.size()) +
+      "\n"
+      "property list uchar int vertex_indices\n"
+      "end_header\n";
+  data.reserve(data.size() + 12 * mesh.vertices.size() + 13 * mesh.triangles.size());
+  // A body that starts with '\n' is misread by Assimp 5.2 (see above): then the first vertex
+  // whose x does not start with that byte is written first instead, swapped with vertex 0.
+  const int n = static_cast<int>(mesh.vertices.size());
+  auto first_byte = [&](int i) { return FloatBits(mesh.vertices[i].x()) & 0xFF; };
+  int first = 0;
+  while (first < n && first_byte(first) == '\n') ++first;
+  if (first == n) first = 0;
+  auto file_index = [&](int i) { return i == 0 ? first : i == first ? 0 : i; };
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector3f& v = mesh.vertices[file_index(k)];
+    for (int i = 0; i < 3; ++i) {
+      uint32_t bits;
+      std::memcpy(&bits, &v[i], sizeof(bits));
+      PutU32(bits, &data);
+    }
+  }
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    data.push_back(3);
+    for (int i = 0; i < 3; ++i) PutU32(static_cast<uint32_t>(file_index(t[i])), &data);
+  }
+
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) Fail(path, std::string("cannot write: ") + std::strerror(errno));
+  out.write(data.data(), static_cast<std::streamsize>(data.size()));
+  out.close();
+  if (!out) Fail(path, "write failed (disk full or I/O error)");
+}
+
+}  // namespace aurora::mesh

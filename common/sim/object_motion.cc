@@ -1,0 +1,123 @@
+#include "common/sim/object_motion.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace aurora::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+// Segment ends within this of its duration count as reached (sums of dt round off).
+constexpr double kTimeEpsilon_s = 1e-9;
+
+}  // namespace
+
+ObjectMotion::ObjectMotion(const ObjectMotionOptions& options,
+                           const Eigen::Isometry3d& X_WO_initial)
+    : options_(options), rng_(options.seed), X_WO_(X_WO_initial) {}
+
+double ObjectMotion::Uniform() {
+  return static_cast<double>(rng_() >> 11) * (1.0 / 9007199254740992.0);  // 53 bits
+}
+
+// Box-Muller, one value per call (no cached second value: a call sequence is a stream).
+double ObjectMotion::Normal() {
+  const double u1 = 1.0 - Uniform();  // (0, 1]
+  const double u2 = Uniform();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
+}
+
+Eigen::Vector3d ObjectMotion::RandomUnitVector() {
+  const double z = 2.0 * Uniform() - 1.0;
+  const double phi = 2.0 * kPi * Uniform();
+  const double rho = std::sqrt(std::max(0.0, 1.0 - z * z));
+  return Eigen::Vector3d(rho * std::cos(phi), rho * std::sin(phi), z);
+}
+
+double ObjectMotion::DrawSlipWait_s() {
+  if (options_.slip_rate_hz <= 0) return std::numeric_limits<double>::infinity();
+  return -std::log(1.0 - Uniform()) / options_.slip_rate_hz;  // exponential waiting time
+}
+
+void ObjectMotion::StartSegment(Axis axis, double duration_s) {
+  if (axis == Axis::kStop) {
+    Stop();
+    return;
+  }
+  if (!(duration_s > 0)) throw std::invalid_argument("ObjectMotion: segment duration must be > 0");
+  axis_ = axis;
+  rotating_ = true;
+  done_ = false;
+  elapsed_s_ = 0;
+  duration_s_ = duration_s;
+
+  // Axis wobble: a tilt vector across the commanded axis a, tilt angle = its length.
+  const Eigen::Vector3d a = AxisDirection_W(axis);
+  const Eigen::Vector3d u = a.unitOrthogonal();
+  const Eigen::Vector3d v = a.cross(u);
+  const double sigma = options_.axis_wobble_deg * kDeg / std::sqrt(2.0);
+  const double tilt_u = Normal();  // separate statements: a fixed order of draws
+  const double tilt_v = Normal();
+  const Eigen::Vector3d tilt = sigma * (tilt_u * u + tilt_v * v);
+  axis_W_ = a;
+  if (tilt.norm() > 0) axis_W_ = Eigen::AngleAxisd(tilt.norm(), a.cross(tilt).normalized()) * a;
+
+  rate_rad_s_ =
+      std::max(0.0, options_.rotation_rate_deg_s * kDeg * (1.0 + options_.rate_jitter * Normal()));
+  next_slip_in_s_ = DrawSlipWait_s();
+}
+
+void ObjectMotion::Stop() {
+  rotating_ = false;
+  done_ = false;
+  axis_ = Axis::kStop;
+}
+
+double ObjectMotion::segment_progress() const {
+  if (duration_s_ <= 0) return 0;
+  return std::clamp(elapsed_s_ / duration_s_, 0.0, 1.0);
+}
+
+void ObjectMotion::Slip() {
+  ++slip_count_;
+  if (options_.slip_rotation_deg > 0) {
+    const double angle = (0.5 + Uniform()) * options_.slip_rotation_deg * kDeg;
+    const Eigen::Vector3d k = RandomUnitVector();
+    X_WO_.linear() = Eigen::AngleAxisd(angle, k).matrix() * X_WO_.linear();
+  }
+  if (options_.slip_translation_mm > 0) {
+    const double length_m = (0.5 + Uniform()) * options_.slip_translation_mm * 1e-3;
+    X_WO_.translation() += length_m * RandomUnitVector();
+  }
+}
+
+void ObjectMotion::Step(double dt_s) {
+  if (!rotating_ || !(dt_s > 0)) return;
+  const double dt = std::min(dt_s, duration_s_ - elapsed_s_);
+  if (dt > 0) {
+    // The rotation about axis_W_ through the object's centre: R_WO <- R(axis, rate dt) R_WO,
+    // the centre (origin of O) unchanged.
+    X_WO_.linear() = Eigen::AngleAxisd(rate_rad_s_ * dt, axis_W_).matrix() * X_WO_.linear();
+    if (options_.drift_mm_per_s > 0) {
+      const double sigma_m = options_.drift_mm_per_s * 1e-3 * std::sqrt(dt);
+      const double dx = Normal(), dy = Normal(), dz = Normal();
+      X_WO_.translation() += sigma_m * Eigen::Vector3d(dx, dy, dz);
+    }
+    next_slip_in_s_ -= dt;
+    while (next_slip_in_s_ <= 0) {
+      Slip();
+      next_slip_in_s_ += DrawSlipWait_s();
+    }
+    elapsed_s_ += dt;
+  }
+  if (elapsed_s_ >= duration_s_ - kTimeEpsilon_s) {
+    elapsed_s_ = duration_s_;
+    rotating_ = false;
+    done_ = true;
+  }
+}
+
+}  // namespace aurora::sim

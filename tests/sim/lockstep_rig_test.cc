@@ -1,0 +1,118 @@
+// The simulated rig in lockstep, in process: hand (the clock), camera and tracker on one
+// memq:// bus and one loop, driven by a scripted planner (a command at each segment end).
+// Two runs of the same seeded episode give byte-identical camera and hand messages.
+#include <map>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include "aurora/hand_command_t.hpp"
+#include "aurora/hand_state_t.hpp"
+#include "aurora/rgbd_frame_t.hpp"
+#include "common/bus/bus.h"
+#include "common/bus/channels.h"
+#include "common/bus/event_loop.h"
+#include "common/bus/status_reporter.h"
+#include "common/config/config_loader.h"
+#include "common/testing/service_fixture.h"
+#include "services/camera/camera_service.h"
+#include "services/hand/hand_service.h"
+#include "services/tracker/tracker_service.h"
+
+namespace aurora {
+namespace {
+
+template <class Service, class Options>
+struct Hosted {
+  Hosted(lcm::LCM* lcm, bus::EventLoop* loop, const std::string& name, const std::string& path)
+      : bus(lcm, bus::BusOptions{name, 3600, 1000}),
+        status(name, 1.0, &bus, loop),
+        service(config::LoadConfig<Options>(path), bus::ServiceContext{path, &bus, loop, &status}) {}
+  bus::Bus bus;
+  bus::StatusReporter status;
+  Service service;
+};
+
+struct Recording {
+  std::vector<std::vector<uint8_t>> frames;  // encoded rgbd_frame_t, in order
+  std::vector<std::vector<uint8_t>> states;  // encoded hand_state_t with tick >= 0
+  std::vector<int64_t> frame_ticks;
+  int64_t last_tick = -1;
+  int segments_done = 0;
+};
+
+// One episode: +z, then -x, then -y segments of 1 s each.
+Recording RunEpisode() {
+  const std::string dir = AURORA_TEST_CONFIG_DIR;
+  lcm::LCM lcm("memq://");
+  bus::EventLoop loop(&lcm);
+  config::HandOptions hand_options =
+      config::LoadConfig<config::HandOptions>(dir + "/hand_lockstep.pbtxt");
+  Hosted<hand::HandService, config::HandOptions> hand(&lcm, &loop, "hand", dir + "/hand_lockstep.pbtxt");
+  Hosted<camera::CameraService, config::CameraOptions> camera(&lcm, &loop, "camera",
+                                                              dir + "/camera_lockstep.pbtxt");
+  Hosted<tracker::TrackerService, config::TrackerOptions> tracker(&lcm, &loop, "tracker",
+                                                                  dir + "/tracker.pbtxt");
+  bus::Bus planner(&lcm, bus::BusOptions{"planner", 3600, 1000});
+  Recording rec;
+  const std::vector<int8_t> schedule = {aurora::hand_command_t::AXIS_POS_Z,
+                                        aurora::hand_command_t::AXIS_NEG_X,
+                                        aurora::hand_command_t::AXIS_NEG_Y};
+  size_t next = 0;
+  int64_t seq = 0;
+  auto command = [&](int64_t utime) {
+    if (next >= schedule.size()) return;
+    aurora::hand_command_t c{};
+    c.utime = utime;
+    c.seq = ++seq;
+    c.source = "planner";
+    c.axis = schedule[next++];
+    c.segment_duration_s = 1.0;
+    planner.Publish(channels::kHandCommand, c);
+  };
+  bool waiting_for_segment = false;
+  planner.Subscribe<aurora::rgbd_frame_t>(channels::kRgbd, [&](const aurora::rgbd_frame_t& f) {
+    rec.frames.push_back(testing::Encode(f));
+    rec.frame_ticks.push_back(f.tick);
+  });
+  planner.Subscribe<aurora::hand_state_t>(channels::kHandState, [&](const aurora::hand_state_t& s) {
+    if (s.tick < 0 || s.tick <= rec.last_tick) return;  // repeats while the hand waits
+    rec.last_tick = s.tick;
+    rec.states.push_back(testing::Encode(s));
+    // The planner's part: the first command at the start, the next at each segment's end.
+    if (s.tick == 0) {
+      command(s.utime);
+      waiting_for_segment = true;
+    } else if (s.segment_done && waiting_for_segment) {
+      ++rec.segments_done;
+      command(s.utime);
+      waiting_for_segment = next <= schedule.size() && rec.segments_done < 3;
+    }
+  });
+  loop.RunUntil([&] { return rec.segments_done >= 3; }, 60.0);
+  EXPECT_EQ(hand.status.CounterValue("lockstep_timeouts"), 0);
+  (void)hand_options;
+  return rec;
+}
+
+TEST(LockstepRigTest, TwoRunsOfOneSeededEpisodeGiveByteIdenticalCameraAndHandMessages) {
+  const Recording a = RunEpisode();
+  const Recording b = RunEpisode();
+  ASSERT_EQ(a.segments_done, 3);
+  // Three 1 s segments at 30 Hz: about 90 ticks, one frame per tick.
+  EXPECT_GE(a.states.size(), 90u);
+  EXPECT_LE(a.states.size(), 96u);
+  ASSERT_EQ(a.frames.size(), a.states.size());
+  for (size_t i = 0; i < a.frame_ticks.size(); ++i) ASSERT_EQ(a.frame_ticks[i], static_cast<int64_t>(i));
+  ASSERT_EQ(a.frames.size(), b.frames.size());
+  ASSERT_EQ(a.states.size(), b.states.size());
+  for (size_t i = 0; i < a.frames.size(); ++i) ASSERT_EQ(a.frames[i], b.frames[i]) << "frame " << i;
+  for (size_t i = 0; i < a.states.size(); ++i) ASSERT_EQ(a.states[i], b.states[i]) << "state " << i;
+  // And the object did move: the first and last frames differ.
+  EXPECT_NE(a.frames.front(), a.frames.back());
+}
+
+}  // namespace
+}  // namespace aurora
