@@ -7,3 +7,8 @@ add_executable(aurora-render-views render_views.cc)
 target_link_libraries(aurora-render-views PRIVATE aurora_camera)
 target_compile_definitions(aurora-render-views PRIVATE AURORA_CONFIG_DIR_FOR_TOOLS="${AURORA_CONFIG_DIR}")
 aurora_warnings(aurora-render-views)
+
+add_executable(aurora-teleop teleop.cc)
+target_link_libraries(aurora-teleop PRIVATE aurora_common)
+aurora_warnings(aurora-teleop)
+install(TARGETS aurora-teleop RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -45,8 +45,9 @@ void PngRead(png_structp png, png_bytep out, png_size_t length) {
 void PngWarning(png_structp, png_const_charp) {}
 
 // bit_depth 8 or 16; channels 1 or 3. 16-bit samples are given in host order.
+// `huffman_only` (with level <= 1): no LZ77 search, for noisy data such as depth.
 std::vector<uint8_t> EncodePng(const void* pixels, int width, int height, int channels,
-                               int bit_depth, int level) {
+                               int bit_depth, int level, bool huffman_only = false) {
   std::string error;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &error, PngError, PngWarning);
   png_infop info = png_create_info_struct(png);
@@ -63,12 +64,14 @@ std::vector<uint8_t> EncodePng(const void* pixels, int width, int height, int ch
                channels == 1 ? PNG_COLOR_TYPE_GRAY : PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_set_compression_level(png, level);
-  if (level <= 1) {
-    // The fast setting (camera frames at >= 100 Hz): Huffman coding of unfiltered rows. For
-    // noisy 16-bit depth it is ~1.6x faster than filtered LZ77 at the same size (measured:
-    // 3.7 ms / 238 KB against 6.0 ms / 239 KB for 640x576).
+  if (level <= 1 && huffman_only) {
+    // The fast setting for depth (camera frames at >= 100 Hz): Huffman coding of unfiltered
+    // rows. For noisy 16-bit depth it is ~1.6x faster than filtered LZ77 at the same size
+    // (measured: 3.7 ms / 238 KB against 6.0 ms / 239 KB for 640x576).
     png_set_compression_strategy(png, Z_HUFFMAN_ONLY);
     png_set_filter(png, 0, PNG_FILTER_NONE);
+  } else if (level <= 1) {
+    png_set_filter(png, 0, PNG_FILTER_SUB);
   } else {
     png_set_filter(png, 0, PNG_ALL_FILTERS);
   }
@@ -240,7 +243,7 @@ aurora::image_t EncodeDepth(const Depth16& img, int8_t compression, int64_t utim
     throw ImageError("EncodeDepth: depth is raw or 16-bit PNG (lossless), not JPEG");
   }
   return Wrap(img.width, img.height, aurora::image_t::PIXEL_FORMAT_DEPTH_U16_MM, compression, 2,
-              EncodePng(img.data.data(), img.width, img.height, 1, 16, png_level), utime);
+              EncodePng(img.data.data(), img.width, img.height, 1, 16, png_level, true), utime);
 }
 
 aurora::image_t EncodeMask(const Mask8& img, int8_t compression, int64_t utime, int png_level) {

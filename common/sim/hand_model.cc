@@ -17,7 +17,10 @@ constexpr double kRootInset_m = 0.005;           // finger roots just inside the
 constexpr double kLinkWidth_m = 0.018;           // across the finger
 constexpr double kLinkThickness_m = 0.014;       // in the bending direction
 constexpr double kLinkLength_m[3] = {0.045, 0.030, 0.025};
-constexpr double kThumbOffset_m = 0.012;  // the thumb sits off-centre, so it hides part of a face
+// The thumb sits off-centre, so it hides one side of the face towards the camera rather than
+// its middle; never more than a share of the object's radius, so it still reaches it.
+constexpr double kThumbOffset_m = 0.024;
+constexpr double kThumbOffsetMaxFraction = 0.45;
 constexpr double kClearance_m = 0.005;    // between the palm and the object's bounding sphere
 
 // Fingertips press to this share of the bounding radius: a grasp touches a non-spherical
@@ -97,7 +100,7 @@ HandModel::HandModel(double object_radius_m) : object_radius_m_(object_radius_m)
   // Fingers at +x, -x and +y, the thumb at -y (facing the camera) and off-centre.
   const double root = palm_half_side_m_ - kRootInset_m * s;
   const Eigen::Vector3d roots[kNumFingers] = {
-      {root, 0, 0}, {-root, 0, 0}, {0, root, 0}, {kThumbOffset_m * s, -root, 0}};
+      {root, 0, 0}, {-root, 0, 0}, {0, root, 0}, {std::min(kThumbOffset_m * s, kThumbOffsetMaxFraction * object_radius_m), -root, 0}};
   const Eigen::Vector3d inward[kNumFingers] = {-Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitX(),
                                                -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitY()};
   for (int f = 0; f < kNumFingers; ++f) {
