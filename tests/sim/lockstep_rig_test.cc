@@ -1,6 +1,7 @@
 // The simulated rig in lockstep, in process: hand (the clock), camera and tracker on one
 // memq:// bus and one loop, driven by a scripted planner (a command at each segment end).
 // Two runs of the same seeded episode give byte-identical camera and hand messages.
+#include <cstdio>
 #include <map>
 #include <string>
 #include <vector>
@@ -112,6 +113,8 @@ TEST(LockstepRigTest, TwoRunsOfOneSeededEpisodeGiveByteIdenticalCameraAndHandMes
   for (size_t i = 0; i < a.states.size(); ++i) ASSERT_EQ(a.states[i], b.states[i]) << "state " << i;
   // And the object did move: the first and last frames differ.
   EXPECT_NE(a.frames.front(), a.frames.back());
+  std::printf("lockstep: %zu frames and %zu hand states per run, byte-identical\n",
+              a.frames.size(), a.states.size());
 }
 
 }  // namespace
