@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "common/sim/sim_scene.h"
 #include "common/bus/allocator_tuning.h"
 #include "common/bus/clock.h"
 #include "common/config/rig_calibration.h"
@@ -32,9 +33,7 @@ struct Result {
 Result Measure(const aurora::config::Rig& rig, const std::string& object_name, int frames) {
   using aurora::bus::MonotonicSeconds;
   const aurora::mesh::ObjectModel object = aurora::mesh::MakeObject(object_name);
-  double radius = 0;
-  for (const auto& p : object.mesh.vertices) radius = std::max(radius, double(p.norm()));
-  const aurora::sim::HandModel hand(radius);
+  const aurora::sim::HandModel hand(aurora::sim::BoundingRadius(object.mesh));
   aurora::config::SimCameraOptions options;
   options.set_sim_scene_file("unused");
   aurora::camera::SimRenderer renderer(rig, object, hand, options);

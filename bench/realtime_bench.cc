@@ -18,26 +18,13 @@
 #include "common/bus/channels.h"
 #include "common/bus/clock.h"
 #include "common/bus/event_loop.h"
-#include "common/bus/status_reporter.h"
+#include "common/bus/service_host.h"
 #include "common/config/config_loader.h"
 #include "services/camera/camera_service.h"
 #include "services/hand/hand_service.h"
 #include "services/tracker/tracker_service.h"
 
 namespace {
-
-template <class Service, class Options>
-struct Hosted {
-  Hosted(lcm::LCM* lcm, aurora::bus::EventLoop* loop, const std::string& name,
-         const std::string& config_path)
-      : bus(lcm, aurora::bus::BusOptions{name, 5, 100}),
-        status(name, 1.0, &bus, loop),
-        service(aurora::config::LoadConfig<Options>(config_path),
-                aurora::bus::ServiceContext{config_path, &bus, loop, &status}) {}
-  aurora::bus::Bus bus;
-  aurora::bus::StatusReporter status;
-  Service service;
-};
 
 double Percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0;
@@ -53,11 +40,11 @@ int main(int argc, char** argv) {
   const std::string dir = AURORA_CONFIG_DIR_FOR_BENCH;
   lcm::LCM lcm("memq://");
   aurora::bus::EventLoop loop(&lcm);
-  Hosted<aurora::hand::HandService, aurora::config::HandOptions> hand(&lcm, &loop, "hand",
+  aurora::bus::ServiceHost<aurora::hand::HandService, aurora::config::HandOptions> hand(&lcm, &loop, "hand",
                                                                         dir + "/hand.pbtxt");
-  Hosted<aurora::tracker::TrackerService, aurora::config::TrackerOptions> tracker(
+  aurora::bus::ServiceHost<aurora::tracker::TrackerService, aurora::config::TrackerOptions> tracker(
       &lcm, &loop, "tracker", dir + "/tracker.pbtxt");
-  Hosted<aurora::camera::CameraService, aurora::config::CameraOptions> camera(
+  aurora::bus::ServiceHost<aurora::camera::CameraService, aurora::config::CameraOptions> camera(
       &lcm, &loop, "camera", dir + "/camera.pbtxt");
   const auto options = aurora::config::LoadConfig<aurora::config::CameraOptions>(dir + "/camera.pbtxt");
   const double period_s = 1.0 / options.frame_rate_hz();

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <string>
 
+#include "common/sim/sim_scene.h"
 #include "common/bus/allocator_tuning.h"
 #include "common/config/rig_calibration.h"
 #include "common/image/codecs.h"
@@ -68,9 +69,7 @@ int main(int argc, char** argv) {
   options.set_sim_scene_file("unused");
   for (const std::string& name : aurora::mesh::KnownObjectNames()) {
     const aurora::mesh::ObjectModel object = aurora::mesh::MakeObject(name);
-    double radius = 0;
-    for (const auto& p : object.mesh.vertices) radius = std::max(radius, double(p.norm()));
-    const aurora::sim::HandModel hand(radius);
+    const aurora::sim::HandModel hand(aurora::sim::BoundingRadius(object.mesh));
     aurora::camera::SimRenderer renderer(rig, object, hand, options);
     Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
     X_WO.linear() = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) *

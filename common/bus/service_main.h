@@ -10,8 +10,7 @@
 #include "common/bus/bus.h"
 #include "common/bus/event_loop.h"
 #include "common/bus/lcm_url.h"
-#include "common/bus/service_context.h"
-#include "common/bus/status_reporter.h"
+#include "common/bus/service_host.h"
 #include "common/config/config_loader.h"
 
 namespace aurora::bus {
@@ -64,20 +63,16 @@ int ServiceMain(int argc, char** argv, const ServiceMainSpec& spec) {
                  args.lcm_url.c_str(), LcmSetupHint(args.lcm_url).c_str());
     return 1;
   }
-  const auto& service_options = options.service();
-  Bus bus(&lcm, BusOptions{spec.name, service_options.decode_error_log_interval_s(),
-                           service_options.subscription_queue_capacity()});
   EventLoop loop(&lcm);
-  StatusReporter status(spec.name, service_options.heartbeat_rate_hz(), &bus, &loop);
   try {
-    Service service(options, ServiceContext{args.config_path, &bus, &loop, &status});
+    ServiceHost<Service, Options> host(&lcm, &loop, spec.name, args.config_path, options);
     loop.StopOnSignals();
     std::fprintf(stderr, "%s: running on %s (config %s)\n", program.c_str(),
                  args.lcm_url.c_str(), args.config_path.c_str());
-    status.PublishNow();
+    host.status.PublishNow();
     loop.Run();
-    status.SetStopping();
-    status.PublishNow();
+    host.status.SetStopping();
+    host.status.PublishNow();
     std::fprintf(stderr, "%s: stopped\n", program.c_str());
   } catch (const config::ConfigError& e) {
     std::fprintf(stderr, "%s: bad config:\n%s\n", program.c_str(), e.what());

@@ -1,3 +1,4 @@
+#include "common/sim/sim_scene.h"
 #include "services/camera/sim_renderer.h"
 
 #include <embree3/rtcore.h>
@@ -84,10 +85,7 @@ SimRenderer::SimRenderer(const config::Rig& rig, const mesh::ObjectModel& object
       ray_dir_C_[static_cast<size_t>(v) * w + u] = d.normalized();
     }
   }
-  object_radius_m_ = 0;
-  for (const Eigen::Vector3f& p : object.mesh.vertices) {
-    object_radius_m_ = std::max(object_radius_m_, static_cast<double>(p.norm()));
-  }
+  object_radius_m_ = sim::BoundingRadius(object.mesh);
 
   // Embree: one thread, so that a frame does not depend on scheduling.
   Embree& e = *embree_;

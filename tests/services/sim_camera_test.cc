@@ -9,6 +9,7 @@
 #include "common/geometry/pose.h"
 #include "common/mesh/object_library.h"
 #include "common/sim/hand_model.h"
+#include "common/sim/sim_scene.h"
 #include "services/camera/camera_service.h"
 #include "services/camera/depth_noise.h"
 #include "services/camera/sim_renderer.h"
@@ -41,18 +42,13 @@ class SimCameraTest : public ::testing::Test {
   SimCameraTest()
       : rig_(config::LoadRig(std::string(AURORA_TEST_CONFIG_DIR) + "/rig_calibration.pbtxt")),
         object_(mesh::MakeObject("cube")),
-        hand_(Radius(object_)) {
+        hand_(sim::BoundingRadius(object_.mesh)) {
     side_ = object_.mesh.vertices.empty() ? 0 : 2 * std::abs(object_.mesh.vertices[0].x());
     // Turned so that three faces and their edges are in view.
     X_WO_.linear() = (Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()) *
                       Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()))
                          .toRotationMatrix();
     X_WO_.translation() = hand_.ObjectCenter_W();
-  }
-  static double Radius(const mesh::ObjectModel& o) {
-    double r = 0;
-    for (const auto& p : o.mesh.vertices) r = std::max(r, static_cast<double>(p.norm()));
-    return r;
   }
   Eigen::Vector3d Ray(int u, int v) const {
     return Eigen::Vector3d((u + 0.5 - rig_.camera.cx_px) / rig_.camera.fx_px,

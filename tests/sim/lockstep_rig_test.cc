@@ -15,7 +15,7 @@
 #include "common/bus/bus.h"
 #include "common/bus/channels.h"
 #include "common/bus/event_loop.h"
-#include "common/bus/status_reporter.h"
+#include "common/bus/service_host.h"
 #include "common/config/config_loader.h"
 #include "common/testing/service_fixture.h"
 #include "services/camera/camera_service.h"
@@ -24,17 +24,6 @@
 
 namespace aurora {
 namespace {
-
-template <class Service, class Options>
-struct Hosted {
-  Hosted(lcm::LCM* lcm, bus::EventLoop* loop, const std::string& name, const std::string& path)
-      : bus(lcm, bus::BusOptions{name, 3600, 1000}),
-        status(name, 1.0, &bus, loop),
-        service(config::LoadConfig<Options>(path), bus::ServiceContext{path, &bus, loop, &status}) {}
-  bus::Bus bus;
-  bus::StatusReporter status;
-  Service service;
-};
 
 struct Recording {
   std::vector<std::vector<uint8_t>> frames;  // encoded rgbd_frame_t, in order
@@ -49,12 +38,10 @@ Recording RunEpisode() {
   const std::string dir = AURORA_TEST_CONFIG_DIR;
   lcm::LCM lcm("memq://");
   bus::EventLoop loop(&lcm);
-  config::HandOptions hand_options =
-      config::LoadConfig<config::HandOptions>(dir + "/hand_lockstep.pbtxt");
-  Hosted<hand::HandService, config::HandOptions> hand(&lcm, &loop, "hand", dir + "/hand_lockstep.pbtxt");
-  Hosted<camera::CameraService, config::CameraOptions> camera(&lcm, &loop, "camera",
+  bus::ServiceHost<hand::HandService, config::HandOptions> hand(&lcm, &loop, "hand", dir + "/hand_lockstep.pbtxt");
+  bus::ServiceHost<camera::CameraService, config::CameraOptions> camera(&lcm, &loop, "camera",
                                                               dir + "/camera_lockstep.pbtxt");
-  Hosted<tracker::TrackerService, config::TrackerOptions> tracker(&lcm, &loop, "tracker",
+  bus::ServiceHost<tracker::TrackerService, config::TrackerOptions> tracker(&lcm, &loop, "tracker",
                                                                   dir + "/tracker.pbtxt");
   bus::Bus planner(&lcm, bus::BusOptions{"planner", 3600, 1000});
   Recording rec;
@@ -94,7 +81,6 @@ Recording RunEpisode() {
   });
   loop.RunUntil([&] { return rec.segments_done >= 3; }, 60.0);
   EXPECT_EQ(hand.status.CounterValue("lockstep_timeouts"), 0);
-  (void)hand_options;
   return rec;
 }
 
