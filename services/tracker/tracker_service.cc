@@ -3,6 +3,9 @@
 #include <algorithm>
 
 #include "common/bus/channels.h"
+#include "common/bus/clock.h"
+#include "common/config/config_loader.h"
+#include "common/geometry/pose.h"
 #include "common/image/codecs.h"
 
 namespace aurora::tracker {
@@ -52,6 +55,11 @@ TrackerService::TrackerService(const config::TrackerOptions& options,
                                const bus::ServiceContext& context)
     : options_(options),
       context_(context),
+      rig_(config::LoadRig(
+          config::ResolveConfigPath(context.config_path, options.rig_calibration_file()))),
+      pose_source_(MakePoseSource(options)),
+      keyframe_filter_(options.keyframe_filter()),
+      keyframes_(context.status->Counter("keyframes")),
       frames_received_(context.status->Counter("frames_received")),
       frames_missing_(context.status->Counter("frames_missing")),
       frames_out_of_order_(context.status->Counter("frames_out_of_order")),
@@ -62,6 +70,7 @@ TrackerService::TrackerService(const config::TrackerOptions& options,
 }
 
 void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
+  const double t0 = bus::MonotonicSeconds();
   sequence_.Observe(frame.seq);
   frames_received_ = sequence_.received();
   frames_missing_ = sequence_.missing();
@@ -78,21 +87,65 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
   aurora::object_pose_t pose{};
   pose.utime = frame.utime;
   pose.frame_seq = frame.seq;
-  pose.pose_source = aurora::object_pose_t::POSE_SOURCE_TRUE;
+  pose.pose_source = pose_source_->kind();
   pose.keyframe_id = -1;
-  if (frame.has_truth) {
-    pose.X_CO = frame.X_CO_true;
-    pose.status = aurora::object_pose_t::STATUS_TRACKING;
-    if (frame.mask_true.width_px > 0) {
-      const image::Mask8 mask = image::DecodeMask(frame.mask_true);
-      pose.visible_area_px = static_cast<int32_t>(
-          std::count_if(mask.data.begin(), mask.data.end(), [](uint8_t m) { return m != 0; }));
-    }
-  } else {
-    pose.status = aurora::object_pose_t::STATUS_LOST;
-    pose.X_CO.q_AB_wxyz[0] = 1.0;
+  pose.X_CO = geometry::ToLcm(Eigen::Isometry3d::Identity(), frame.utime);
+
+  std::optional<image::Mask8> mask;
+  if (frame.mask_true.width_px > 0) mask = image::DecodeMask(frame.mask_true);
+  if (mask) {
+    pose.visible_area_px = static_cast<int32_t>(
+        std::count_if(mask->data.begin(), mask->data.end(), [](uint8_t m) { return m != 0; }));
   }
+  PoseInput input;
+  input.utime = frame.utime;
+  input.seq = frame.seq;
+  if (frame.has_truth) input.X_CO_true = geometry::FromLcm(frame.X_CO_true);
+  const std::optional<Eigen::Isometry3d> X_CO = pose_source_->Estimate(input);
+  if (!X_CO) {
+    pose.status = aurora::object_pose_t::STATUS_LOST;
+  } else {
+    pose.status = aurora::object_pose_t::STATUS_TRACKING;
+    geometry::ToLcm(*X_CO, frame.utime, &pose.X_CO);
+    const KeyframeDecision d = keyframe_filter_.Observe(*X_CO, pose.visible_area_px);
+    pose.visible_area_fraction = static_cast<float>(d.visible_area_fraction);
+    pose.pose_update_rad = static_cast<float>(d.delta_theta_rad);
+    pose.pose_update_m = static_cast<float>(d.delta_p_m);
+    pose.pose_update_norm = static_cast<float>(d.pose_update);
+    pose.is_keyframe = d.is_keyframe;
+    if (d.is_keyframe) {
+      pose.keyframe_id = keyframe_filter_.keyframes() - 1;
+      context_.bus->Publish(channels::kKeyframe,
+                            MakeKeyframe(frame, mask ? &*mask : nullptr, *X_CO, rig_.X_WC,
+                                         pose.keyframe_id));
+      ++keyframes_;
+    }
+  }
+  pose.processing_ms = static_cast<float>(1e3 * (bus::MonotonicSeconds() - t0));
   context_.bus->Publish(channels::kObjectPose, pose);
+}
+
+aurora::keyframe_t MakeKeyframe(const aurora::rgbd_frame_t& frame, const image::Mask8* mask,
+                                const Eigen::Isometry3d& X_CO, const Eigen::Isometry3d& X_WC,
+                                int32_t keyframe_id) {
+  aurora::keyframe_t kf;
+  kf.utime = frame.utime;
+  kf.frame_seq = frame.seq;
+  kf.keyframe_id = keyframe_id;
+  geometry::ToLcm(X_CO, frame.utime, &kf.X_CO);
+  geometry::ToLcm(X_WC, frame.utime, &kf.X_WC);
+  kf.depth_intrinsics = frame.depth_intrinsics;
+  image::Depth16 depth = image::DecodeDepth(frame.depth);
+  if (mask != nullptr && mask->width == depth.width && mask->height == depth.height) {
+    for (size_t i = 0; i < depth.data.size(); ++i) {
+      if (mask->data[i] == 0) depth.data[i] = 0;
+    }
+  }
+  kf.depth = image::EncodeDepth(depth, frame.depth.compression, frame.utime);
+  kf.has_color = false;
+  kf.color = aurora::image_t{};
+  kf.color.utime = frame.utime;
+  return kf;
 }
 
 }  // namespace aurora::tracker

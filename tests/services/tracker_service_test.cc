@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "common/config/rig_calibration.h"
+#include "common/image/codecs.h"
 #include "common/geometry/pose.h"
 #include "common/testing/service_fixture.h"
 #include "services/camera/camera_service.h"
@@ -10,6 +11,9 @@
 
 namespace aurora::tracker {
 namespace {
+
+constexpr const char* kConfig =
+    "rig_calibration_file: \"rig_calibration.pbtxt\"\npose_source: TRUE_POSE\n";
 
 class TrackerServiceTest : public testing::ServiceFixture<TrackerService, config::TrackerOptions> {
  protected:
@@ -24,7 +28,7 @@ class TrackerServiceTest : public testing::ServiceFixture<TrackerService, config
 
 TEST_F(TrackerServiceTest, TruePoseSourcePassesTheTruthThrough) {
   auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
-  Start("pose_source: TRUE_POSE\n");
+  Start(kConfig);
   const aurora::rgbd_frame_t frame = Frame(5);
   Publish(channels::kRgbd, frame);
   ASSERT_TRUE(SpinUntil([&] { return poses->size() == 1; }));
@@ -38,7 +42,7 @@ TEST_F(TrackerServiceTest, TruePoseSourcePassesTheTruthThrough) {
 
 TEST_F(TrackerServiceTest, TruncatedAndGarbageFramesAreDroppedAndCountedTheServiceGoesOn) {
   auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
-  Start("pose_source: TRUE_POSE\n");
+  Start(kConfig);
   std::vector<uint8_t> bytes = testing::Encode(Frame(0));
   bytes.resize(bytes.size() / 2);
   PublishBytes(channels::kRgbd, bytes);                                   // truncated
@@ -51,7 +55,7 @@ TEST_F(TrackerServiceTest, TruncatedAndGarbageFramesAreDroppedAndCountedTheServi
 
 TEST_F(TrackerServiceTest, InconsistentImagesAreRefusedAndCounted) {
   auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
-  Start("pose_source: TRUE_POSE\n");
+  Start(kConfig);
   aurora::rgbd_frame_t bad = Frame(0);
   bad.depth.width_px = 641;  // no longer matches size_bytes
   Publish(channels::kRgbd, bad);
@@ -62,12 +66,52 @@ TEST_F(TrackerServiceTest, InconsistentImagesAreRefusedAndCounted) {
 
 TEST_F(TrackerServiceTest, CountsMissingAndReorderedFrames) {
   auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
-  Start("pose_source: TRUE_POSE\n");
+  Start(kConfig);
   for (int64_t seq : {10, 11, 14, 12, 15}) Publish(channels::kRgbd, Frame(seq));
   ASSERT_TRUE(SpinUntil([&] { return poses->size() == 5; }));
   EXPECT_EQ(status_->CounterValue("frames_received"), 5);
   EXPECT_EQ(status_->CounterValue("frames_missing"), 2);   // 12, 13 missing after 11
   EXPECT_EQ(status_->CounterValue("frames_out_of_order"), 1);  // 12 after 14
+}
+
+TEST_F(TrackerServiceTest, KeyframesCarryThePoseAndTheMaskedDepthBeforeThePose) {
+  std::vector<std::string> order;
+  auto keyframes = Capture<aurora::keyframe_t>(channels::kKeyframe);
+  probe_.Subscribe<aurora::keyframe_t>(channels::kKeyframe, [&](const auto&) { order.push_back("kf"); });
+  probe_.Subscribe<aurora::object_pose_t>(channels::kObjectPose, [&](const auto&) { order.push_back("pose"); });
+  auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
+  // The test pattern's disc turns 4 degrees and moves 13 mm a frame: with the stability and
+  // translation terms relaxed, frames 0, 3, 6 pass tau_R = 10 deg.
+  Start(std::string(kConfig) + "keyframe_filter { tau_E: 1 tau_T_m: 1 }\n");
+  for (int64_t seq = 0; seq < 7; ++seq) Publish(channels::kRgbd, Frame(seq));
+  ASSERT_TRUE(SpinUntil([&] { return poses->size() == 7; }));
+  ASSERT_EQ(keyframes->size(), 3u);
+  EXPECT_EQ(order[0], "kf");  // the keyframe goes out before the frame's pose (the ack)
+  EXPECT_EQ(order[1], "pose");
+  std::vector<int64_t> kf_seqs;
+  for (const auto& p : *poses) {
+    if (p.is_keyframe) kf_seqs.push_back(p.frame_seq);
+  }
+  EXPECT_EQ(kf_seqs, (std::vector<int64_t>{0, 3, 6}));
+  const aurora::keyframe_t& kf = (*keyframes)[1];
+  EXPECT_EQ(kf.keyframe_id, 1);
+  EXPECT_EQ(kf.frame_seq, 3);
+  const aurora::rgbd_frame_t frame = Frame(3);
+  EXPECT_EQ(kf.utime, frame.utime);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(kf.X_CO.p_AB_m[i], frame.X_CO_true.p_AB_m[i]);
+  const image::Depth16 depth = image::DecodeDepth(kf.depth);
+  const image::Mask8 mask = image::DecodeMask(frame.mask_true);
+  int inside = 0;
+  for (size_t i = 0; i < depth.data.size(); ++i) {
+    if (mask.data[i]) {
+      ++inside;
+      EXPECT_EQ(depth.data[i], 600);
+    } else {
+      ASSERT_EQ(depth.data[i], 0) << "depth outside the mask must be zeroed";
+    }
+  }
+  EXPECT_GT(inside, 1000);
+  EXPECT_EQ(status_->CounterValue("keyframes"), 3);
 }
 
 TEST(FrameSequenceMonitorTest, FirstFrameIsNotALoss) {
