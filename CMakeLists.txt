@@ -38,6 +38,7 @@ find_package(assimp REQUIRED)
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+find_package(PCL 1.10 REQUIRED COMPONENTS common kdtree filters)
 
 find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)
 

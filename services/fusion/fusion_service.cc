@@ -1,16 +1,84 @@
 #include "services/fusion/fusion_service.h"
 
 #include "common/bus/channels.h"
+#include "common/bus/clock.h"
+#include "common/geometry/pose.h"
+#include "common/image/codecs.h"
 
 namespace aurora::fusion {
+
+DepthKeyframe FromLcm(const aurora::keyframe_t& msg) {
+  DepthKeyframe kf;
+  kf.utime = msg.utime;
+  kf.id = msg.keyframe_id;
+  kf.X_CO = geometry::FromLcm(msg.X_CO);
+  const aurora::camera_intrinsics_t& k = msg.depth_intrinsics;
+  kf.camera.width_px = k.width_px;
+  kf.camera.height_px = k.height_px;
+  kf.camera.fx_px = k.fx_px;
+  kf.camera.fy_px = k.fy_px;
+  kf.camera.cx_px = k.cx_px;
+  kf.camera.cy_px = k.cy_px;
+  image::Depth16 depth = image::DecodeDepth(msg.depth);
+  if (depth.width != k.width_px || depth.height != k.height_px || !(k.fx_px > 0) || !(k.fy_px > 0)) {
+    throw image::ImageError("keyframe " + std::to_string(msg.keyframe_id) +
+                            ": depth and intrinsics do not match");
+  }
+  kf.width = depth.width;
+  kf.height = depth.height;
+  kf.depth_mm = std::move(depth.data);
+  return kf;
+}
+
+aurora::point_cloud_t ToLcm(const std::vector<FusedPoint>& cloud, int64_t utime, int64_t seq,
+                            int32_t keyframes, int32_t last_keyframe_id) {
+  aurora::point_cloud_t msg;
+  msg.utime = utime;
+  msg.seq = seq;
+  msg.frame = aurora::point_cloud_t::FRAME_OBJECT;
+  msg.num_keyframes = keyframes;
+  msg.last_keyframe_id = last_keyframe_id;
+  msg.num_points = msg.num_view_dirs = static_cast<int32_t>(cloud.size());
+  msg.p_m.resize(cloud.size());
+  msg.view_dir.resize(cloud.size());
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    msg.p_m[i] = {cloud[i].p_O.x(), cloud[i].p_O.y(), cloud[i].p_O.z()};
+    msg.view_dir[i] = {cloud[i].view_dir_O.x(), cloud[i].view_dir_O.y(), cloud[i].view_dir_O.z()};
+  }
+  msg.num_normals = 0;
+  msg.num_colors = 0;
+  return msg;
+}
 
 FusionService::FusionService(const config::FusionOptions& options,
                              const bus::ServiceContext& context)
     : options_(options),
       context_(context),
-      keyframes_received_(context.status->Counter("keyframes_received")) {
+      fusion_(options),
+      keyframes_received_(context.status->Counter("keyframes_received")),
+      keyframes_refused_(context.status->Counter("keyframes_refused")),
+      cloud_points_(context.status->Counter("cloud_points")),
+      last_integrate_us_(context.status->Counter("last_integrate_us")) {
   context_.bus->Subscribe<aurora::keyframe_t>(
-      channels::kKeyframe, [this](const aurora::keyframe_t&) { ++keyframes_received_; });
+      channels::kKeyframe, [this](const aurora::keyframe_t& kf) { OnKeyframe(kf); });
+}
+
+void FusionService::OnKeyframe(const aurora::keyframe_t& msg) {
+  ++keyframes_received_;
+  DepthKeyframe kf;
+  try {
+    kf = FromLcm(msg);
+  } catch (const image::ImageError& e) {
+    ++keyframes_refused_;
+    context_.status->ReportError(e.what());
+    return;
+  }
+  const double t0 = bus::MonotonicSeconds();
+  fusion_.Integrate(kf);
+  last_integrate_us_ = static_cast<int64_t>(1e6 * (bus::MonotonicSeconds() - t0));
+  cloud_points_ = static_cast<int64_t>(fusion_.size());
+  context_.bus->Publish(channels::kFusedCloud,
+                        ToLcm(fusion_.Cloud(), msg.utime, seq_++, fusion_.keyframes(), kf.id));
 }
 
 }  // namespace aurora::fusion

@@ -21,6 +21,9 @@
 #include "services/camera/camera_service.h"
 #include "services/hand/hand_service.h"
 #include "services/tracker/tracker_service.h"
+#include "services/fusion/fusion_service.h"
+#include "common/mesh/object_library.h"
+#include "common/mesh/surface_sampling.h"
 
 namespace aurora {
 namespace {
@@ -101,6 +104,71 @@ TEST(LockstepRigTest, TwoRunsOfOneSeededEpisodeGiveByteIdenticalCameraAndHandMes
   EXPECT_NE(a.frames.front(), a.frames.back());
   std::printf("lockstep: %zu frames and %zu hand states per run, byte-identical\n",
               a.frames.size(), a.states.size());
+}
+
+// The loop camera -> tracker -> fusion under the hand's clock with true poses: the fused
+// cloud lies on the cube and covers more of it with every segment.
+TEST(LockstepRigTest, TheFusedCloudOfTrueKeyframesLiesOnTheObjectAndGrows) {
+  const std::string dir = AURORA_TEST_CONFIG_DIR;
+  lcm::LCM lcm("memq://");
+  bus::EventLoop loop(&lcm);
+  bus::ServiceHost<hand::HandService, config::HandOptions> hand(&lcm, &loop, "hand", dir + "/hand_lockstep.pbtxt");
+  bus::ServiceHost<camera::CameraService, config::CameraOptions> camera(&lcm, &loop, "camera", dir + "/camera_lockstep.pbtxt");
+  bus::ServiceHost<tracker::TrackerService, config::TrackerOptions> tracker(&lcm, &loop, "tracker", dir + "/tracker.pbtxt");
+  bus::ServiceHost<fusion::FusionService, config::FusionOptions> fusion(&lcm, &loop, "fusion", dir + "/fusion.pbtxt");
+  bus::Bus planner(&lcm, bus::BusOptions{"planner", 3600, 1000});
+  const std::vector<int8_t> schedule = {aurora::hand_command_t::AXIS_POS_Z,
+                                        aurora::hand_command_t::AXIS_NEG_X,
+                                        aurora::hand_command_t::AXIS_NEG_Y};
+  size_t next = 0;
+  int64_t seq = 0, last_tick = -1;
+  std::vector<aurora::point_cloud_t> clouds;
+  std::vector<size_t> cloud_size_at_segment_end;
+  planner.Subscribe<aurora::point_cloud_t>(channels::kFusedCloud, [&](const aurora::point_cloud_t& c) { clouds.push_back(c); });
+  planner.Subscribe<aurora::hand_state_t>(channels::kHandState, [&](const aurora::hand_state_t& s) {
+    if (s.tick <= last_tick) return;
+    last_tick = s.tick;
+    if (s.tick != 0 && !s.segment_done) return;
+    if (s.tick != 0) cloud_size_at_segment_end.push_back(clouds.empty() ? 0 : clouds.back().p_m.size());
+    if (next >= schedule.size()) return;
+    aurora::hand_command_t c{};
+    c.utime = s.utime;
+    c.seq = ++seq;
+    c.source = "planner";
+    c.axis = schedule[next++];
+    c.segment_duration_s = 3.0;
+    planner.Publish(channels::kHandCommand, c);
+  });
+  loop.RunUntil([&] { return cloud_size_at_segment_end.size() >= 3; }, 120.0);
+  ASSERT_EQ(cloud_size_at_segment_end.size(), 3u);
+  ASSERT_FALSE(clouds.empty());
+  EXPECT_LT(cloud_size_at_segment_end[0], cloud_size_at_segment_end[1]);
+  EXPECT_LT(cloud_size_at_segment_end[1], cloud_size_at_segment_end[2]);
+
+  // Precision and recall at 5 mm against the true cube (the object frame is the truth's:
+  // true poses), brute force.
+  const mesh::ObjectModel cube = mesh::MakeObject("cube");
+  const std::vector<Eigen::Vector3f> truth = mesh::SampleSurface(cube.mesh, 4000, 1);
+  const aurora::point_cloud_t& c = clouds.back();
+  auto nearest = [](const Eigen::Vector3f& q, const auto& points, auto get) {
+    double best = 1e9;
+    for (const auto& p : points) best = std::min(best, double((get(p) - q).squaredNorm()));
+    return std::sqrt(best);
+  };
+  std::vector<Eigen::Vector3f> cloud;
+  for (const auto& p : c.p_m) cloud.emplace_back(p[0], p[1], p[2]);
+  int precise = 0, recalled = 0;
+  for (const auto& p : cloud) precise += nearest(p, truth, [](const auto& x) { return x; }) < 0.005;
+  for (const auto& t : truth) recalled += nearest(t, cloud, [](const auto& x) { return x; }) < 0.005;
+  const double precision = double(precise) / cloud.size();
+  const double recall = double(recalled) / truth.size();
+  EXPECT_GT(precision, 0.97);
+  EXPECT_GT(recall, 0.6);  // three segments, the palm side hidden: not all of it yet
+  std::printf("lockstep fusion: %zu keyframes, %zu points; at 5 mm precision %.3f recall %.3f "
+              "(clouds at segment ends: %zu, %zu, %zu)\n",
+              static_cast<size_t>(c.num_keyframes), cloud.size(), precision, recall,
+              cloud_size_at_segment_end[0], cloud_size_at_segment_end[1],
+              cloud_size_at_segment_end[2]);
 }
 
 }  // namespace

@@ -1,0 +1,62 @@
+#pragma once
+
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "common/config/rig_calibration.h"
+#include "services/fusion/proto/fusion_options.pb.h"
+
+namespace aurora::fusion {
+
+// One keyframe as fusion needs it: the pose, the intrinsics and the masked depth (0 = no
+// depth or outside the object's mask).
+struct DepthKeyframe {
+  int64_t utime = 0;
+  int32_t id = 0;
+  Eigen::Isometry3d X_CO = Eigen::Isometry3d::Identity();
+  config::CameraModel camera;
+  int width = 0, height = 0;
+  std::vector<uint16_t> depth_mm;
+};
+
+struct FusedPoint {
+  Eigen::Vector3f p_O;         // metres, object frame
+  Eigen::Vector3f view_dir_O;  // unit, from the point towards the cameras that saw it
+  int32_t observations = 0;    // back-projected samples merged into the point
+};
+
+// The fused cloud P_t (paper, Eq. fusion): P_t = C(P_{t-1} U T_OC pi^-1(D_t, M_t, K)).
+// Per keyframe: back-projection of the masked depth, leaving out the mask's border and depth
+// discontinuities (flying pixels); the keyframe's points go through PCL's voxel grid and
+// statistical outlier removal, then merge into a voxel map in O that keeps, per voxel, the
+// mean of the points and of their viewing directions — so memory is bounded by the voxels
+// the surface occupies, and the view direction orients normals later for free.
+class Fusion {
+ public:
+  explicit Fusion(const config::FusionOptions& options);
+
+  // Returns the number of points the keyframe contributed after filtering.
+  int Integrate(const DepthKeyframe& keyframe);
+
+  // One point per occupied voxel, sorted by voxel (deterministic).
+  std::vector<FusedPoint> Cloud() const;
+  size_t size() const { return voxels_.size(); }
+  int keyframes() const { return keyframes_; }
+
+ private:
+  struct Voxel {
+    Eigen::Vector3d sum_p = Eigen::Vector3d::Zero();
+    Eigen::Vector3d sum_view = Eigen::Vector3d::Zero();
+    int32_t count = 0;
+  };
+  int64_t Key(const Eigen::Vector3f& p) const;
+
+  const config::FusionOptions options_;
+  std::unordered_map<int64_t, Voxel> voxels_;
+  int keyframes_ = 0;
+};
+
+}  // namespace aurora::fusion

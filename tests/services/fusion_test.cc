@@ -1,0 +1,158 @@
+// Fusion against the truth: keyframes rendered by the sim camera of the cube at known poses
+// fuse into points on the cube's surface, bounded by the voxel grid, with view directions
+// towards the cameras.
+#include "services/fusion/fusion.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "common/config/rig_calibration.h"
+#include "common/mesh/object_library.h"
+#include "common/sim/hand_model.h"
+#include "common/sim/sim_scene.h"
+#include "common/testing/service_fixture.h"
+#include "services/camera/sim_renderer.h"
+#include "services/fusion/fusion_service.h"
+
+namespace aurora::fusion {
+namespace {
+
+// Distance from p to the surface of the axis-aligned cube [-s/2, s/2]^3.
+double CubeSurfaceDistance(const Eigen::Vector3f& p, double s) {
+  const Eigen::Vector3d q = p.cast<double>().cwiseAbs() - Eigen::Vector3d::Constant(s / 2);
+  const double outside = q.cwiseMax(0.0).norm();
+  const double inside = std::min(q.maxCoeff(), 0.0);
+  return std::abs(outside + inside);
+}
+
+class FusionTest : public ::testing::Test {
+ protected:
+  FusionTest()
+      : rig_(config::LoadRig(std::string(AURORA_TEST_CONFIG_DIR) + "/rig_calibration.pbtxt")),
+        object_(mesh::MakeObject("cube")),
+        hand_(sim::BoundingRadius(object_.mesh)) {
+    options_.set_voxel_size_m(0.002);
+  }
+
+  // The keyframe the camera sees with the cube turned by `yaw` about W's z axis.
+  DepthKeyframe Keyframe(double yaw_rad, bool noise_free, uint64_t seed = 1) {
+    config::SimCameraOptions o;
+    o.set_sim_scene_file("unused");
+    o.set_noise_free(noise_free);
+    camera::SimRenderer renderer(rig_, object_, hand_, o);
+    Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+    X_WO.linear() = (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) *
+                     Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX()))
+                        .toRotationMatrix();
+    X_WO.translation() = hand_.ObjectCenter_W();
+    camera::SimFrame f;
+    renderer.Render(X_WO, hand_.HoldJoints(), seed, &f);
+    DepthKeyframe kf;
+    kf.X_CO = f.X_CO;
+    kf.camera = rig_.camera;
+    kf.width = f.depth.width;
+    kf.height = f.depth.height;
+    kf.depth_mm = f.depth.data;
+    for (size_t i = 0; i < kf.depth_mm.size(); ++i) {
+      if (!f.mask.data[i]) kf.depth_mm[i] = 0;
+    }
+    return kf;
+  }
+
+  config::Rig rig_;
+  mesh::ObjectModel object_;
+  sim::HandModel hand_;
+  config::FusionOptions options_;
+};
+
+TEST_F(FusionTest, NoiseFreeKeyframesFuseOntoTheSurface) {
+  Fusion dut(options_);
+  for (int k = 0; k < 8; ++k) dut.Integrate(Keyframe(k * M_PI / 4, true));
+  const std::vector<FusedPoint> cloud = dut.Cloud();
+  ASSERT_GT(cloud.size(), 1500u);
+  double worst = 0;
+  for (const FusedPoint& p : cloud) {
+    worst = std::max(worst, CubeSurfaceDistance(p.p_O, 0.05));
+    EXPECT_NEAR(p.view_dir_O.norm(), 1.0f, 1e-4);
+  }
+  // 1 mm depth steps and a 2 mm voxel: within 1.5 mm everywhere.
+  EXPECT_LT(worst, 0.0015);
+  std::printf("noise-free: %zu points after 8 keyframes, worst distance %.2f mm\n", cloud.size(),
+              1e3 * worst);
+}
+
+TEST_F(FusionTest, NoisyKeyframesStayCloseAndOutliersAreRemoved) {
+  Fusion dut(options_);
+  for (int k = 0; k < 8; ++k) dut.Integrate(Keyframe(k * M_PI / 4, false, 10 + k));
+  const std::vector<FusedPoint> cloud = dut.Cloud();
+  std::vector<double> d;
+  for (const FusedPoint& p : cloud) d.push_back(CubeSurfaceDistance(p.p_O, 0.05));
+  std::sort(d.begin(), d.end());
+  const double p95 = d[d.size() * 95 / 100];
+  EXPECT_LT(d[d.size() / 2], 0.0015);  // sigma is 1.85 mm at 0.55 m; voxels average it down
+  EXPECT_LT(p95, 0.004);
+  EXPECT_LT(d.back(), 0.02);  // no flying pixels far from the surface
+  std::printf("noisy: %zu points, median %.2f mm, p95 %.2f mm, max %.2f mm\n", cloud.size(),
+              1e3 * d[d.size() / 2], 1e3 * p95, 1e3 * d.back());
+}
+
+TEST_F(FusionTest, MemoryIsBoundedByTheVoxelGrid) {
+  Fusion dut(options_);
+  const DepthKeyframe kf = Keyframe(0.3, false);
+  dut.Integrate(kf);
+  const size_t once = dut.size();
+  for (int k = 0; k < 5; ++k) dut.Integrate(Keyframe(0.3, false, 100 + k));
+  // The same view again and again: noise spreads into a few more voxels, not 6x as many.
+  EXPECT_LT(dut.size(), once * 2);
+  EXPECT_EQ(dut.keyframes(), 6);
+}
+
+TEST_F(FusionTest, ViewDirectionsPointTowardsTheCamera) {
+  Fusion dut(options_);
+  const DepthKeyframe kf = Keyframe(0.0, true);
+  dut.Integrate(kf);
+  const Eigen::Vector3f c_O = kf.X_CO.inverse().translation().cast<float>();
+  for (const FusedPoint& p : dut.Cloud()) {
+    EXPECT_GT(p.view_dir_O.dot((c_O - p.p_O).normalized()), 0.9999f);
+  }
+}
+
+class FusionServiceBusTest : public testing::ServiceFixture<FusionService, config::FusionOptions> {};
+
+TEST_F(FusionServiceBusTest, PublishesTheCloudAfterEachKeyframeWithItsUtime) {
+  auto clouds = Capture<aurora::point_cloud_t>(channels::kFusedCloud);
+  Start("voxel_size_m: 0.002\n");
+  aurora::keyframe_t kf{};
+  kf.utime = 777;
+  kf.keyframe_id = 4;
+  kf.X_CO.q_AB_wxyz[0] = 1;
+  kf.X_CO.p_AB_m[2] = 0.5;
+  kf.depth_intrinsics.width_px = 64;
+  kf.depth_intrinsics.height_px = 48;
+  kf.depth_intrinsics.fx_px = kf.depth_intrinsics.fy_px = 60;
+  kf.depth_intrinsics.cx_px = 32;
+  kf.depth_intrinsics.cy_px = 24;
+  // A flat patch at 0.55 m in the middle of the image.
+  image::Depth16 depth{64, 48, std::vector<uint16_t>(64 * 48, 0)};
+  for (int v = 14; v < 34; ++v) {
+    for (int u = 22; u < 42; ++u) depth.data[v * 64 + u] = 550;
+  }
+  kf.depth = image::EncodeDepth(depth, aurora::image_t::COMPRESSION_PNG, 777);
+  Publish(channels::kKeyframe, kf);
+  aurora::keyframe_t bad = kf;
+  bad.depth_intrinsics.width_px = 65;  // does not match the image
+  Publish(channels::kKeyframe, bad);
+  ASSERT_TRUE(SpinUntil([&] { return clouds->size() == 1 && status_->CounterValue("keyframes_refused") == 1; }));
+  const aurora::point_cloud_t& c = clouds->front();
+  EXPECT_EQ(c.utime, 777);
+  EXPECT_EQ(c.last_keyframe_id, 4);
+  EXPECT_EQ(c.num_keyframes, 1);
+  ASSERT_GT(c.num_points, 10);
+  EXPECT_EQ(c.num_view_dirs, c.num_points);
+  for (const auto& p : c.p_m) EXPECT_NEAR(p[2], 0.05, 1e-3);  // z_O = 0.55 - 0.5
+}
+
+}  // namespace
+}  // namespace aurora::fusion
