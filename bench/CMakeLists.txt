@@ -14,3 +14,8 @@ add_executable(aurora-bench-realtime realtime_bench.cc)
 target_link_libraries(aurora-bench-realtime PRIVATE aurora_camera aurora_hand aurora_tracker)
 target_compile_definitions(aurora-bench-realtime PRIVATE AURORA_CONFIG_DIR_FOR_BENCH="${AURORA_CONFIG_DIR}")
 aurora_warnings(aurora-bench-realtime)
+
+add_executable(aurora-bench-fusion fusion_bench.cc)
+target_link_libraries(aurora-bench-fusion PRIVATE aurora_camera aurora_fusion)
+target_compile_definitions(aurora-bench-fusion PRIVATE AURORA_CONFIG_DIR_FOR_BENCH="${AURORA_CONFIG_DIR}")
+aurora_warnings(aurora-bench-fusion)
