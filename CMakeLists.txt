@@ -39,6 +39,7 @@ find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 find_package(PCL 1.10 REQUIRED COMPONENTS common kdtree filters)
+find_package(Open3D REQUIRED)
 
 find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)
 
@@ -65,6 +66,7 @@ aurora_proto_library(aurora_proto
 
 add_subdirectory(common)
 add_subdirectory(services)
+add_subdirectory(eval)
 add_subdirectory(tools)
 add_subdirectory(bench)
 

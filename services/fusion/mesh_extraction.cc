@@ -1,0 +1,48 @@
+#include "services/fusion/mesh_extraction.h"
+
+#include <algorithm>
+#include <chrono>
+#include <stdexcept>
+
+#include <open3d/geometry/KDTreeSearchParam.h>
+#include <open3d/geometry/PointCloud.h>
+#include <open3d/geometry/TriangleMesh.h>
+
+namespace aurora::fusion {
+
+MeshResult ExtractMesh(const std::vector<FusedPoint>& cloud, const config::MeshingOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (static_cast<int>(cloud.size()) < std::max(50, options.normal_neighbours())) {
+    throw std::invalid_argument("cannot mesh a cloud of " + std::to_string(cloud.size()) +
+                                " points (at least 50 needed)");
+  }
+  open3d::geometry::PointCloud pc;
+  pc.points_.reserve(cloud.size());
+  for (const FusedPoint& p : cloud) pc.points_.push_back(p.p_O.cast<double>());
+  pc.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(options.normal_neighbours()),
+                     /*fast_normal_computation=*/true);
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    if (pc.normals_[i].dot(cloud[i].view_dir_O.cast<double>()) < 0) pc.normals_[i] *= -1.0;
+  }
+  auto [o3d_mesh, densities] = open3d::geometry::TriangleMesh::CreateFromPointCloudPoisson(
+      pc, static_cast<size_t>(options.poisson_depth()), /*width=*/0, /*scale=*/1.1,
+      /*linear_fit=*/false, /*n_threads=*/1);
+  if (options.trim_density_quantile() > 0 && !densities.empty()) {
+    std::vector<double> sorted = densities;
+    const size_t k = static_cast<size_t>(options.trim_density_quantile() * (sorted.size() - 1));
+    std::nth_element(sorted.begin(), sorted.begin() + k, sorted.end());
+    std::vector<bool> remove(densities.size());
+    for (size_t i = 0; i < densities.size(); ++i) remove[i] = densities[i] < sorted[k];
+    o3d_mesh->RemoveVerticesByMask(remove);
+  }
+  MeshResult result;
+  result.mesh.vertices.reserve(o3d_mesh->vertices_.size());
+  for (const Eigen::Vector3d& v : o3d_mesh->vertices_) result.mesh.vertices.push_back(v.cast<float>());
+  result.mesh.triangles.reserve(o3d_mesh->triangles_.size());
+  for (const Eigen::Vector3i& t : o3d_mesh->triangles_) result.mesh.triangles.push_back(t);
+  result.closed = mesh::IsClosed(result.mesh);
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+}  // namespace aurora::fusion
