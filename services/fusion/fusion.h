@@ -44,6 +44,11 @@ class Fusion {
   // One point per occupied voxel, sorted by voxel (deterministic).
   std::vector<FusedPoint> Cloud() const;
   size_t size() const { return voxels_.size(); }
+  // Forgets every point (a new episode).
+  void Reset() {
+    voxels_.clear();
+    keyframes_ = 0;
+  }
   int keyframes() const { return keyframes_; }
 
  private:

@@ -50,6 +50,20 @@ aurora::point_cloud_t ToLcm(const std::vector<FusedPoint>& cloud, int64_t utime,
   return msg;
 }
 
+aurora::mesh_t ToLcm(const MeshResult& result, int64_t utime) {
+  aurora::mesh_t msg;
+  msg.utime = utime;
+  msg.num_vertices = static_cast<int32_t>(result.mesh.vertices.size());
+  msg.vertex_m.reserve(result.mesh.vertices.size());
+  for (const Eigen::Vector3f& v : result.mesh.vertices) msg.vertex_m.push_back({v.x(), v.y(), v.z()});
+  msg.num_triangles = static_cast<int32_t>(result.mesh.triangles.size());
+  msg.triangle.reserve(result.mesh.triangles.size());
+  for (const Eigen::Vector3i& t : result.mesh.triangles) msg.triangle.push_back({t.x(), t.y(), t.z()});
+  msg.watertight = result.closed;
+  msg.extraction_ms = static_cast<float>(1e3 * result.seconds);
+  return msg;
+}
+
 FusionService::FusionService(const config::FusionOptions& options,
                              const bus::ServiceContext& context)
     : options_(options),
@@ -58,9 +72,31 @@ FusionService::FusionService(const config::FusionOptions& options,
       keyframes_received_(context.status->Counter("keyframes_received")),
       keyframes_refused_(context.status->Counter("keyframes_refused")),
       cloud_points_(context.status->Counter("cloud_points")),
-      last_integrate_us_(context.status->Counter("last_integrate_us")) {
+      last_integrate_us_(context.status->Counter("last_integrate_us")),
+      meshes_(context.status->Counter("meshes")),
+      last_mesh_ms_(context.status->Counter("last_mesh_ms")) {
   context_.bus->Subscribe<aurora::keyframe_t>(
       channels::kKeyframe, [this](const aurora::keyframe_t& kf) { OnKeyframe(kf); });
+  context_.bus->Subscribe<aurora::episode_control_t>(
+      channels::kEpisode, [this](const aurora::episode_control_t& c) { OnEpisode(c); });
+}
+
+void FusionService::OnEpisode(const aurora::episode_control_t& control) {
+  if (control.command == aurora::episode_control_t::COMMAND_START) {
+    fusion_.Reset();
+    seq_ = 0;
+    cloud_points_ = 0;
+    return;
+  }
+  if (control.command != aurora::episode_control_t::COMMAND_STOP) return;
+  try {
+    const MeshResult result = ExtractMesh(fusion_.Cloud(), options_.meshing());
+    last_mesh_ms_ = static_cast<int64_t>(1e3 * result.seconds);
+    ++meshes_;
+    context_.bus->Publish(channels::kMesh, ToLcm(result, last_utime_));
+  } catch (const std::invalid_argument& e) {
+    context_.status->ReportError(std::string("no mesh at the episode's end: ") + e.what());
+  }
 }
 
 void FusionService::OnKeyframe(const aurora::keyframe_t& msg) {
@@ -77,6 +113,7 @@ void FusionService::OnKeyframe(const aurora::keyframe_t& msg) {
   fusion_.Integrate(kf);
   last_integrate_us_ = static_cast<int64_t>(1e6 * (bus::MonotonicSeconds() - t0));
   cloud_points_ = static_cast<int64_t>(fusion_.size());
+  last_utime_ = msg.utime;
   context_.bus->Publish(channels::kFusedCloud,
                         ToLcm(fusion_.Cloud(), msg.utime, seq_++, fusion_.keyframes(), kf.id));
 }

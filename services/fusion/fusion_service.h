@@ -1,9 +1,12 @@
 #pragma once
 
+#include "aurora/episode_control_t.hpp"
 #include "aurora/keyframe_t.hpp"
+#include "aurora/mesh_t.hpp"
 #include "aurora/point_cloud_t.hpp"
 #include "common/bus/service_context.h"
 #include "services/fusion/fusion.h"
+#include "services/fusion/mesh_extraction.h"
 #include "services/fusion/proto/fusion_options.pb.h"
 
 namespace aurora::fusion {
@@ -12,10 +15,12 @@ namespace aurora::fusion {
 DepthKeyframe FromLcm(const aurora::keyframe_t& msg);
 aurora::point_cloud_t ToLcm(const std::vector<FusedPoint>& cloud, int64_t utime, int64_t seq,
                             int32_t keyframes, int32_t last_keyframe_id);
+aurora::mesh_t ToLcm(const MeshResult& mesh, int64_t utime);
 
 // The fusion service: integrates each keyframe (AURORA_KEYFRAME) and publishes the fused
 // cloud in the object frame on AURORA_FUSED_CLOUD, stamped with the keyframe's utime (the
-// planner knows from it that fusion has caught up). Mesh extraction comes with the episodes.
+// planner knows from it that fusion has caught up). An episode START (AURORA_EPISODE) starts
+// a new cloud; a STOP extracts the final mesh and publishes it on AURORA_MESH.
 class FusionService {
  public:
   FusionService(const config::FusionOptions& options, const bus::ServiceContext& context);
@@ -24,15 +29,19 @@ class FusionService {
 
  private:
   void OnKeyframe(const aurora::keyframe_t& keyframe);
+  void OnEpisode(const aurora::episode_control_t& control);
 
   const config::FusionOptions options_;
   bus::ServiceContext context_;
   Fusion fusion_;
   int64_t seq_ = 0;
+  int64_t last_utime_ = 0;
   int64_t& keyframes_received_;
   int64_t& keyframes_refused_;
   int64_t& cloud_points_;
   int64_t& last_integrate_us_;
+  int64_t& meshes_;
+  int64_t& last_mesh_ms_;
 };
 
 }  // namespace aurora::fusion

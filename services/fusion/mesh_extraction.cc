@@ -25,7 +25,7 @@ MeshResult ExtractMesh(const std::vector<FusedPoint>& cloud, const config::Meshi
     if (pc.normals_[i].dot(cloud[i].view_dir_O.cast<double>()) < 0) pc.normals_[i] *= -1.0;
   }
   auto [o3d_mesh, densities] = open3d::geometry::TriangleMesh::CreateFromPointCloudPoisson(
-      pc, static_cast<size_t>(options.poisson_depth()), /*width=*/0, /*scale=*/1.1,
+      pc, static_cast<size_t>(options.poisson_depth()), /*width=*/0, options.poisson_scale(),
       /*linear_fit=*/false, /*n_threads=*/1);
   if (options.trim_density_quantile() > 0 && !densities.empty()) {
     std::vector<double> sorted = densities;
@@ -34,6 +34,22 @@ MeshResult ExtractMesh(const std::vector<FusedPoint>& cloud, const config::Meshi
     std::vector<bool> remove(densities.size());
     for (size_t i = 0; i < densities.size(); ++i) remove[i] = densities[i] < sorted[k];
     o3d_mesh->RemoveVerticesByMask(remove);
+  }
+  // Clean-up: vertices the iso-surface puts twice at one place, the degenerate triangles that
+  // leaves, and small detached patches far from the data (keep the largest component).
+  o3d_mesh->RemoveDuplicatedVertices();
+  o3d_mesh->RemoveDegenerateTriangles();
+  o3d_mesh->RemoveDuplicatedTriangles();
+  {
+    auto [cluster_of_triangle, cluster_sizes, cluster_areas] = o3d_mesh->ClusterConnectedTriangles();
+    if (cluster_sizes.size() > 1) {
+      const int largest = static_cast<int>(std::max_element(cluster_sizes.begin(), cluster_sizes.end()) -
+                                           cluster_sizes.begin());
+      std::vector<bool> remove(cluster_of_triangle.size());
+      for (size_t i = 0; i < remove.size(); ++i) remove[i] = cluster_of_triangle[i] != largest;
+      o3d_mesh->RemoveTrianglesByMask(remove);
+      o3d_mesh->RemoveUnreferencedVertices();
+    }
   }
   MeshResult result;
   result.mesh.vertices.reserve(o3d_mesh->vertices_.size());

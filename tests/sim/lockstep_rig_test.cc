@@ -22,6 +22,9 @@
 #include "services/hand/hand_service.h"
 #include "services/tracker/tracker_service.h"
 #include "services/fusion/fusion_service.h"
+#include "eval/metrics.h"
+#include "aurora/mesh_t.hpp"
+#include "aurora/episode_control_t.hpp"
 #include "common/mesh/object_library.h"
 #include "common/mesh/surface_sampling.h"
 
@@ -164,6 +167,31 @@ TEST(LockstepRigTest, TheFusedCloudOfTrueKeyframesLiesOnTheObjectAndGrows) {
   const double recall = double(recalled) / truth.size();
   EXPECT_GT(precision, 0.97);
   EXPECT_GT(recall, 0.6);  // three segments, the palm side hidden: not all of it yet
+  // The episode's end: fusion extracts the mesh.
+  std::vector<aurora::mesh_t> meshes;
+  planner.Subscribe<aurora::mesh_t>(channels::kMesh, [&](const aurora::mesh_t& m) { meshes.push_back(m); });
+  aurora::episode_control_t stop{};
+  stop.command = aurora::episode_control_t::COMMAND_STOP;
+  planner.Publish(channels::kEpisode, stop);
+  ASSERT_TRUE(loop.RunUntil([&] { return !meshes.empty(); }, 30.0));
+  const aurora::mesh_t& m = meshes.front();
+  EXPECT_EQ(m.utime, c.utime);
+  // Known shortfall: on a partial scan Open3D's Poisson leaves ~150 boundary edges (cracks),
+  // so `watertight` is false here (the sampled sphere and box of mesh_extraction_test close).
+  mesh::TriangleMesh recon;
+  for (const auto& v : m.vertex_m) recon.vertices.emplace_back(v[0], v[1], v[2]);
+  for (const auto& t : m.triangle) recon.triangles.emplace_back(t[0], t[1], t[2]);
+  const auto mesh_f = eval::MeshFScores(recon, cube.mesh, 10000, 7);
+  const auto pcd_f = eval::FScores(cloud, truth);
+  EXPECT_NEAR(pcd_f[1].precision, precision, 0.02);  // the KD-tree agrees with brute force
+  EXPECT_GT(mesh_f[2].f, 0.7);  // three 3 s segments: most of the cube, not its palm side
+  const mesh::MeshStats stats = mesh::ComputeStats(recon);
+  std::printf("lockstep mesh: %d boundary / %d non-manifold edges\n", stats.boundary_edges,
+              stats.nonmanifold_edges);
+  std::printf("lockstep mesh: %d triangles, closed %d, %.0f ms; Mesh F@2/5/10 %.3f/%.3f/%.3f, "
+              "PCD F@2/5/10 %.3f/%.3f/%.3f\n",
+              m.num_triangles, m.watertight, m.extraction_ms, mesh_f[0].f, mesh_f[1].f,
+              mesh_f[2].f, pcd_f[0].f, pcd_f[1].f, pcd_f[2].f);
   std::printf("lockstep fusion: %zu keyframes, %zu points; at 5 mm precision %.3f recall %.3f "
               "(clouds at segment ends: %zu, %zu, %zu)\n",
               static_cast<size_t>(c.num_keyframes), cloud.size(), precision, recall,
