@@ -1,5 +1,7 @@
 #include "services/fusion/mesh_extraction.h"
 
+#include "common/mesh/hole_filling.h"
+
 #include <algorithm>
 #include <chrono>
 #include <stdexcept>
@@ -9,6 +11,24 @@
 #include <open3d/geometry/TriangleMesh.h>
 
 namespace aurora::fusion {
+
+namespace {
+
+mesh::TriangleMesh FromOpen3d(const open3d::geometry::TriangleMesh& m) {
+  mesh::TriangleMesh out;
+  out.vertices.reserve(m.vertices_.size());
+  for (const Eigen::Vector3d& v : m.vertices_) out.vertices.push_back(v.cast<float>());
+  out.triangles = m.triangles_;
+  return out;
+}
+
+void ToOpen3d(const mesh::TriangleMesh& m, open3d::geometry::TriangleMesh* out) {
+  out->Clear();
+  for (const Eigen::Vector3f& v : m.vertices) out->vertices_.push_back(v.cast<double>());
+  out->triangles_ = m.triangles;
+}
+
+}  // namespace
 
 MeshResult ExtractMesh(const std::vector<FusedPoint>& cloud, const config::MeshingOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -51,12 +71,18 @@ MeshResult ExtractMesh(const std::vector<FusedPoint>& cloud, const config::Meshi
       o3d_mesh->RemoveUnreferencedVertices();
     }
   }
+  // Open3D's Poisson leaves cracks where the octree's depth changes on a partial scan: cut
+  // non-manifold edges free (Open3D removes their smallest triangles) and close every
+  // boundary loop with a fan; twice, as closing can expose a few more.
   MeshResult result;
-  result.mesh.vertices.reserve(o3d_mesh->vertices_.size());
-  for (const Eigen::Vector3d& v : o3d_mesh->vertices_) result.mesh.vertices.push_back(v.cast<float>());
-  result.mesh.triangles.reserve(o3d_mesh->triangles_.size());
-  for (const Eigen::Vector3i& t : o3d_mesh->triangles_) result.mesh.triangles.push_back(t);
-  result.closed = mesh::IsClosed(result.mesh);
+  for (int pass = 0; pass < 3; ++pass) {
+    o3d_mesh->RemoveNonManifoldEdges();
+    result.mesh = FromOpen3d(*o3d_mesh);
+    mesh::FillHoles(&result.mesh);
+    result.closed = mesh::IsClosed(result.mesh);
+    if (result.closed) break;
+    ToOpen3d(result.mesh, o3d_mesh.get());
+  }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;
 }

@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/mesh/hole_filling.h"
 #include "common/mesh/mesh_io.h"
 #include "common/mesh/object_library.h"
 #include "common/mesh/solid_texture.h"
@@ -724,6 +725,33 @@ TEST(SolidTextureTest, IsFastInOptimisedBuilds) {
   EXPECT_LT(ns_per_call, 1000.0);
 }
 #endif
+
+}  // namespace
+}  // namespace aurora::mesh
+
+namespace aurora::mesh {
+namespace {
+
+TEST(MeshHoleFillingTest, ACubeWithFacesRemovedIsClosedAgainWithOutwardFaces) {
+  TriangleMesh cube = MakeObject("cube").mesh;
+  const double volume = ComputeStats(cube).volume_m3;
+  // Remove a few triangles in two places.
+  cube.triangles.erase(cube.triangles.begin() + 10, cube.triangles.begin() + 14);
+  cube.triangles.erase(cube.triangles.begin() + 300, cube.triangles.begin() + 302);
+  ASSERT_FALSE(IsClosed(cube));
+  EXPECT_GE(FillHoles(&cube), 1);
+  const MeshStats s = ComputeStats(cube);
+  EXPECT_TRUE(s.closed);
+  EXPECT_EQ(s.boundary_edges, 0);
+  EXPECT_NEAR(s.volume_m3, volume, 0.01 * volume);  // outward: the volume stays positive
+}
+
+TEST(MeshHoleFillingTest, AClosedMeshIsLeftAlone) {
+  TriangleMesh cube = MakeObject("cube").mesh;
+  const size_t triangles = cube.triangles.size();
+  EXPECT_EQ(FillHoles(&cube), 0);
+  EXPECT_EQ(cube.triangles.size(), triangles);
+}
 
 }  // namespace
 }  // namespace aurora::mesh
