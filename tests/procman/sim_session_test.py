@@ -21,7 +21,7 @@ import unittest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BIN = sys.argv.pop(1) if len(sys.argv) > 1 else os.path.join(ROOT, "build", "bin")
-SERVICES = ["tracker", "fusion", "planner", "hand", "camera"]  # + the teleop tool
+SERVICES = ["tracker", "fusion", "planner", "hand", "camera"]
 LOG_NAME = {"logger": "recording.logger.log", "tracker": "pipeline.tracker.log",
             "fusion": "pipeline.fusion.log", "planner": "pipeline.planner.log",
             "hand": "rig.hand.log", "camera": "rig.camera.log"}
@@ -99,8 +99,7 @@ class SimSessionTest(unittest.TestCase):
         manifest = json.load(open(os.path.join(self.run_dir, "manifest.json")))
         start = [c.split("/")[-1] for c in manifest["start_order"]]
         stop = [e["cmd"].split("/")[-1] for e in manifest["stop_order"]]
-        self.assertEqual(start, ["logger", "tracker", "fusion", "planner", "camera", "hand",
-                                 "teleop"])
+        self.assertEqual(start, ["logger", "tracker", "fusion", "planner", "camera", "hand"])
         self.assertEqual(stop, list(reversed(start)))
         self.assertEqual(manifest["commands"]["rig/camera"]["start_count"], 2)
         self.assertIn("commit", manifest["git"])
@@ -115,7 +114,7 @@ class SimSessionTest(unittest.TestCase):
         for s in SERVICES:
             self.assertRegex(summary, r"\n%s\s+stopped" % s, summary)
         self.assertIn("source_restarts=1", summary)  # the tracker saw the camera restart
-        self.assertRegex(summary, r"commands_accepted=[1-9]")  # teleop turned the object
+        self.assertRegex(summary, r"commands_accepted=[1-9]")  # the planner turned the object
         print(summary)
 
 

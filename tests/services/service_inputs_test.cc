@@ -1,4 +1,4 @@
-// Hand, fusion and planner: each input channel is decoded, counted, and garbage on it is
+// Hand and fusion: each input channel is decoded, counted, and garbage on it is
 // dropped and counted while the service keeps running.
 #include <gtest/gtest.h>
 
@@ -6,7 +6,6 @@
 #include "common/testing/service_fixture.h"
 #include "services/fusion/fusion_service.h"
 #include "services/hand/hand_service.h"
-#include "services/planner/planner_service.h"
 
 namespace aurora {
 namespace {
@@ -44,33 +43,6 @@ TEST_F(FusionServiceTest, CountsKeyframesAndSurvivesGarbage) {
   ASSERT_TRUE(SpinUntil([&] { return service_bus_.counters().received == 2; }));
   EXPECT_EQ(service_bus_.counters().decode_failures, 1);
   EXPECT_EQ(status_->CounterValue("keyframes_received"), 1);
-}
-
-class PlannerServiceTest
-    : public testing::ServiceFixture<planner::PlannerService, config::PlannerOptions> {};
-
-TEST_F(PlannerServiceTest, CountsEveryInputAndSurvivesGarbageOnEach) {
-  Start("strategy: \"ray-gpis\"\nbudget_s: 30\nsegment_duration_s: 6\n");
-  for (const char* ch : {channels::kFusedCloud, channels::kHandState, channels::kEpisode}) {
-    PublishBytes(ch, Garbage());
-  }
-  Publish(channels::kFusedCloud, aurora::point_cloud_t{});
-  Publish(channels::kHandState, aurora::hand_state_t{});
-  Publish(channels::kEpisode, aurora::episode_control_t{});
-  ASSERT_TRUE(SpinUntil([&] { return service_bus_.counters().received == 6; }));
-  EXPECT_EQ(service_bus_.counters().decode_failures, 3);
-  EXPECT_EQ(status_->CounterValue("clouds_received"), 1);
-  EXPECT_EQ(status_->CounterValue("hand_states_received"), 1);
-  EXPECT_EQ(status_->CounterValue("episode_commands_received"), 1);
-}
-
-TEST_F(PlannerServiceTest, HeartbeatReportsTheDropsAsDegraded) {
-  Start("strategy: \"ray-gpis\"\nbudget_s: 30\nsegment_duration_s: 6\n");
-  auto status = Capture<aurora::service_status_t>(channels::kStatus);
-  PublishBytes(channels::kEpisode, Garbage());
-  ASSERT_TRUE(SpinUntil([&] { return !status->empty(); }, 3.0));
-  EXPECT_EQ(status->back().state, aurora::service_status_t::STATE_DEGRADED);
-  EXPECT_EQ(status->back().decode_failures, 1);
 }
 
 }  // namespace

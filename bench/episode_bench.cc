@@ -1,0 +1,131 @@
+// aurora bench episode [OBJECT...]: whole closed-loop episodes in process, in lockstep, with
+// true poses — hand (the clock), sim camera, tracker, fusion, planner (the configured
+// strategy: fixed Z-X-Y-Z-X until Ray-GPIS lands), 30 s budget — one per object: wall time,
+// PCD-PCD and Mesh-Mesh F@2/5/10 against the object's mesh, and whether the mesh is closed.
+// Targets (issue 4): a 30 s episode in <= 5 s wall; Mesh F@5 >= 0.90, PCD F@5 >= 0.85.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "aurora/mesh_t.hpp"
+#include "aurora/point_cloud_t.hpp"
+#include "common/bus/allocator_tuning.h"
+#include "common/bus/channels.h"
+#include "common/bus/clock.h"
+#include "common/bus/service_host.h"
+#include "common/mesh/object_library.h"
+#include "eval/metrics.h"
+#include "services/camera/camera_service.h"
+#include "services/fusion/fusion_service.h"
+#include "services/hand/hand_service.h"
+#include "services/planner/planner_service.h"
+#include "services/tracker/tracker_service.h"
+
+namespace {
+
+using aurora::bus::ServiceHost;
+
+struct EpisodeResult {
+  double wall_s = 0;
+  int keyframes = 0, points = 0, triangles = 0;
+  bool closed = false, finished = false;
+  std::vector<aurora::eval::FScore> pcd, mesh;
+};
+
+EpisodeResult RunEpisode(const std::string& config_dir, const std::string& object,
+                         const std::string& work_dir) {
+  const std::string scene = work_dir + "/scene_" + object + ".pbtxt";
+  std::ofstream(scene) << "object: \"" << object << "\"\nseed: 1\n";
+  auto hand_options = aurora::config::LoadConfig<aurora::config::HandOptions>(config_dir + "/hand_lockstep.pbtxt");
+  hand_options.set_sim_scene_file(scene);
+  auto camera_options = aurora::config::LoadConfig<aurora::config::CameraOptions>(config_dir + "/camera_lockstep.pbtxt");
+  camera_options.mutable_sim()->set_sim_scene_file(scene);
+  const std::string cfg = config_dir + "/x.pbtxt";  // resolves rig_calibration.pbtxt
+
+  EpisodeResult r;
+  const double t0 = aurora::bus::MonotonicSeconds();
+  lcm::LCM lcm("memq://");
+  aurora::bus::EventLoop loop(&lcm);
+  ServiceHost<aurora::hand::HandService, aurora::config::HandOptions> hand(&lcm, &loop, "hand", cfg, hand_options);
+  ServiceHost<aurora::camera::CameraService, aurora::config::CameraOptions> camera(&lcm, &loop, "camera", cfg, camera_options);
+  ServiceHost<aurora::tracker::TrackerService, aurora::config::TrackerOptions> tracker(&lcm, &loop, "tracker", config_dir + "/tracker.pbtxt");
+  ServiceHost<aurora::fusion::FusionService, aurora::config::FusionOptions> fusion(&lcm, &loop, "fusion", config_dir + "/fusion.pbtxt");
+  ServiceHost<aurora::planner::PlannerService, aurora::config::PlannerOptions> planner(&lcm, &loop, "planner", config_dir + "/planner.pbtxt");
+  aurora::bus::Bus probe(&lcm, aurora::bus::BusOptions{"bench", 5, 100});
+  aurora::point_cloud_t cloud;
+  aurora::mesh_t mesh;
+  bool have_mesh = false;
+  probe.Subscribe<aurora::point_cloud_t>(aurora::channels::kFusedCloud, [&](const aurora::point_cloud_t& c) { cloud = c; });
+  probe.Subscribe<aurora::mesh_t>(aurora::channels::kMesh, [&](const aurora::mesh_t& m) {
+    mesh = m;
+    have_mesh = true;
+  });
+  r.finished = loop.RunUntil([&] { return have_mesh; }, 300.0);
+  r.wall_s = aurora::bus::MonotonicSeconds() - t0;
+  if (!r.finished) return r;
+
+  const aurora::mesh::ObjectModel truth = aurora::mesh::MakeObject(object);
+  std::vector<Eigen::Vector3f> points;
+  for (const auto& p : cloud.p_m) points.emplace_back(p[0], p[1], p[2]);
+  aurora::mesh::TriangleMesh recon;
+  for (const auto& v : mesh.vertex_m) recon.vertices.emplace_back(v[0], v[1], v[2]);
+  for (const auto& t : mesh.triangle) recon.triangles.emplace_back(t[0], t[1], t[2]);
+  r.keyframes = cloud.num_keyframes;
+  r.points = cloud.num_points;
+  r.triangles = mesh.num_triangles;
+  r.closed = mesh.watertight;
+  r.pcd = aurora::eval::PointCloudFScores(points, truth.mesh, 10000, 1);
+  r.mesh = aurora::eval::MeshFScores(recon, truth.mesh, 10000, 2);
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  aurora::bus::KeepLargeBuffersInHeap();
+  const std::string config_dir = AURORA_CONFIG_DIR_FOR_BENCH;
+  std::vector<std::string> objects;
+  for (int i = 1; i < argc; ++i) objects.push_back(argv[i]);
+  if (objects.empty()) objects = aurora::mesh::KnownObjectNames();
+  char tmpl[] = "/tmp/aurora_episode_XXXXXX";
+  const std::string work = mkdtemp(tmpl);
+  const auto planner = aurora::config::LoadConfig<aurora::config::PlannerOptions>(config_dir + "/planner.pbtxt");
+  std::printf("in-process lockstep episodes, true poses, planner '%s', budget %.0f s, one core\n",
+              planner.strategy().c_str(), planner.budget_s());
+  std::printf("%-13s %7s %5s %7s %8s  %-17s %-17s %6s\n", "object", "wall s", "kf", "points",
+              "tris", "PCD F@2/5/10", "Mesh F@2/5/10", "closed");
+  std::string json = "{\"bench\":\"episode\",\"planner\":\"" + planner.strategy() + "\",\"episodes\":{";
+  double worst_wall = 0;
+  bool first = true;
+  for (const std::string& object : objects) {
+    const EpisodeResult r = RunEpisode(config_dir, object, work);
+    worst_wall = std::max(worst_wall, r.wall_s);
+    if (!r.finished) {
+      std::printf("%-13s %7.1f  did not finish (no mesh)\n", object.c_str(), r.wall_s);
+      continue;
+    }
+    std::printf("%-13s %7.2f %5d %7d %8d  %.2f/%.2f/%.2f    %.2f/%.2f/%.2f    %6s\n", object.c_str(),
+                r.wall_s, r.keyframes, r.points, r.triangles, r.pcd[0].f, r.pcd[1].f, r.pcd[2].f,
+                r.mesh[0].f, r.mesh[1].f, r.mesh[2].f, r.closed ? "yes" : "no");
+    char buf[400];
+    std::snprintf(buf, sizeof(buf),
+                  "%s\"%s\":{\"wall_s\":%.3f,\"keyframes\":%d,\"points\":%d,\"pcd_fscore\":{\"2mm\":%.4f,"
+                  "\"5mm\":%.4f,\"10mm\":%.4f},\"mesh_fscore\":{\"2mm\":%.4f,\"5mm\":%.4f,\"10mm\":%.4f},"
+                  "\"mesh_watertight\":%s}",
+                  first ? "" : ",", object.c_str(), r.wall_s, r.keyframes, r.points, r.pcd[0].f,
+                  r.pcd[1].f, r.pcd[2].f, r.mesh[0].f, r.mesh[1].f, r.mesh[2].f,
+                  r.closed ? "true" : "false");
+    json += buf;
+    first = false;
+  }
+  std::printf("slowest episode: %.2f s wall for %.0f s of rig time (target <= 5 s)\n", worst_wall,
+              planner.budget_s());
+  std::printf("%s},\"worst_wall_s\":%.3f,\"target_wall_s\":5}\n", json.c_str(), worst_wall);
+  return 0;
+}

@@ -1,0 +1,133 @@
+#include "services/planner/planner_service.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "aurora/hand_command_t.hpp"
+#include "aurora/plan_record_t.hpp"
+#include "common/testing/service_fixture.h"
+
+namespace aurora::planner {
+namespace {
+
+class PlannerServiceTest : public testing::ServiceFixture<PlannerService, config::PlannerOptions> {
+ protected:
+  void SetUp() override {
+    commands_ = Capture<aurora::hand_command_t>(channels::kHandCommand);
+    records_ = Capture<aurora::plan_record_t>(channels::kPlan);
+    episodes_ = Capture<aurora::episode_control_t>(channels::kEpisode);
+  }
+  void HandState(int64_t utime, int64_t command_seq, bool done) {
+    aurora::hand_state_t s{};
+    s.utime = utime;
+    s.command_seq = command_seq;
+    s.segment_done = done;
+    s.mode = aurora::hand_state_t::MODE_IDLE;
+    Publish(channels::kHandState, s);
+    Spin(0.02);
+  }
+  void Keyframe(int64_t utime) {
+    aurora::object_pose_t p{};
+    p.utime = utime;
+    p.is_keyframe = true;
+    Publish(channels::kObjectPose, p);
+    Spin(0.02);
+  }
+  void Cloud(int64_t utime, int points) {
+    aurora::point_cloud_t c{};
+    c.utime = utime;
+    c.num_points = points;
+    c.p_m.assign(points, std::vector<float>(3, 0.0f));  // lcm-gen encodes num_points entries
+    Publish(channels::kFusedCloud, c);
+    Spin(0.02);
+  }
+  std::shared_ptr<std::vector<aurora::hand_command_t>> commands_;
+  std::shared_ptr<std::vector<aurora::plan_record_t>> records_;
+  std::shared_ptr<std::vector<aurora::episode_control_t>> episodes_;
+};
+
+constexpr int64_t kS = 1000000;  // one second in us
+
+TEST_F(PlannerServiceTest, FixedScheduleWaitsForFusionAndStopsAtTheBudget) {
+  Start("strategy: \"fixed\"\nbudget_s: 12\nsegment_duration_s: 6\n");
+  HandState(100 * kS, -1, false);  // autostart: the first action at once
+  ASSERT_EQ(commands_->size(), 1u);
+  EXPECT_EQ((*commands_)[0].axis, aurora::hand_command_t::AXIS_POS_Z);
+  EXPECT_EQ((*commands_)[0].source, "planner");
+  EXPECT_EQ((*commands_)[0].utime, 100 * kS);  // stamped with the hand's clock
+  EXPECT_DOUBLE_EQ((*commands_)[0].segment_duration_s, 6.0);
+  ASSERT_EQ(records_->size(), 1u);
+  EXPECT_EQ((*records_)[0].step, 0);
+  EXPECT_EQ((*records_)[0].planner, "fixed");
+  EXPECT_EQ((*records_)[0].num_actions, 3);
+
+  // The segment ends, but the last keyframe is not fused yet: no plan.
+  Keyframe(105 * kS);
+  HandState(106 * kS, 1, true);
+  EXPECT_EQ(commands_->size(), 1u);
+  EXPECT_EQ(status_->CounterValue("waits_for_fusion"), 1);
+  Cloud(104 * kS, 100);  // an older cloud: still behind
+  EXPECT_EQ(commands_->size(), 1u);
+  Cloud(105 * kS, 200);  // caught up: the next action of Z-X-Y-Z-X
+  ASSERT_EQ(commands_->size(), 2u);
+  EXPECT_EQ((*commands_)[1].axis, aurora::hand_command_t::AXIS_NEG_X);
+  EXPECT_EQ((*commands_)[1].seq, 2);
+  EXPECT_EQ(records_->back().cloud_points, 200);
+  EXPECT_EQ(records_->back().utime, 105 * kS);
+
+  // A state for another command's end, or one not yet done, changes nothing.
+  HandState(108 * kS, 1, true);
+  HandState(110 * kS, 2, false);
+  EXPECT_EQ(commands_->size(), 2u);
+
+  // The second segment ends at 12 s = the budget: STOP and the episode's end.
+  HandState(112 * kS, 2, true);
+  ASSERT_EQ(commands_->size(), 3u);
+  EXPECT_EQ((*commands_)[2].axis, aurora::hand_command_t::AXIS_STOP);
+  ASSERT_FALSE(episodes_->empty());
+  EXPECT_EQ(episodes_->back().command, aurora::episode_control_t::COMMAND_STOP);
+  EXPECT_FALSE(dut_->episode_active());
+  // And nothing more after it.
+  HandState(113 * kS, 3, true);
+  EXPECT_EQ(commands_->size(), 3u);
+}
+
+TEST_F(PlannerServiceTest, SingleAxisBaselineAndScores) {
+  Start("strategy: \"y\"\nbudget_s: 30\nsegment_duration_s: 6\n");
+  HandState(0, -1, false);
+  HandState(6 * kS, 1, true);
+  ASSERT_EQ(commands_->size(), 2u);
+  for (const auto& c : *commands_) EXPECT_EQ(c.axis, aurora::hand_command_t::AXIS_NEG_Y);
+  const auto& r = records_->back();
+  for (int i = 0; i < r.num_actions; ++i) {
+    EXPECT_EQ(r.score[i], r.action[i] == aurora::hand_command_t::AXIS_NEG_Y ? 1.0f : 0.0f);
+  }
+}
+
+TEST_F(PlannerServiceTest, WithoutAutostartItWaitsForAnEpisodeStart) {
+  Start("strategy: \"z\"\nbudget_s: 30\nsegment_duration_s: 6\nautostart: false\n");
+  HandState(5 * kS, -1, false);
+  EXPECT_TRUE(commands_->empty());
+  aurora::episode_control_t start{};
+  start.command = aurora::episode_control_t::COMMAND_START;
+  start.budget_s = 6;
+  Publish(channels::kEpisode, start);
+  Spin(0.02);
+  ASSERT_EQ(commands_->size(), 1u);
+  EXPECT_EQ((*commands_)[0].utime, 5 * kS);
+  HandState(11 * kS, 1, true);  // 6 s: the budget of the START
+  EXPECT_EQ(commands_->back().axis, aurora::hand_command_t::AXIS_STOP);
+}
+
+TEST_F(PlannerServiceTest, AnUnknownStrategyIsAConfigErrorListingTheBuiltOnes) {
+  try {
+    Start("strategy: \"ray-gpis\"\nbudget_s: 30\nsegment_duration_s: 6\n");
+    FAIL() << "no error";
+  } catch (const config::ConfigError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("field 'strategy': unknown planner strategy 'ray-gpis'"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("x, y, z, fixed"));
+  }
+}
+
+}  // namespace
+}  // namespace aurora::planner
