@@ -21,7 +21,6 @@ target_compile_definitions(aurora-bench-fusion PRIVATE AURORA_CONFIG_DIR_FOR_BEN
 aurora_warnings(aurora-bench-fusion)
 
 add_executable(aurora-bench-episode episode_bench.cc)
-target_link_libraries(aurora-bench-episode PRIVATE aurora_camera aurora_hand aurora_tracker
-                      aurora_fusion aurora_planner aurora_eval)
+target_link_libraries(aurora-bench-episode PRIVATE aurora_eval)
 target_compile_definitions(aurora-bench-episode PRIVATE AURORA_CONFIG_DIR_FOR_BENCH="${AURORA_CONFIG_DIR}")
 aurora_warnings(aurora-bench-episode)

@@ -11,25 +11,15 @@
 #include <string>
 #include <vector>
 
-#include <lcm/lcm-cpp.hpp>
 
-#include "aurora/mesh_t.hpp"
-#include "aurora/point_cloud_t.hpp"
 #include "common/bus/allocator_tuning.h"
-#include "common/bus/channels.h"
-#include "common/bus/clock.h"
-#include "common/bus/service_host.h"
 #include "common/mesh/object_library.h"
+#include "common/config/config_loader.h"
+#include "eval/episode_runner.h"
 #include "eval/metrics.h"
-#include "services/camera/camera_service.h"
-#include "services/fusion/fusion_service.h"
-#include "services/hand/hand_service.h"
 #include "services/planner/planner_service.h"
-#include "services/tracker/tracker_service.h"
 
 namespace {
-
-using aurora::bus::ServiceHost;
 
 struct EpisodeResult {
   double wall_s = 0;
@@ -40,48 +30,22 @@ struct EpisodeResult {
 
 EpisodeResult RunEpisode(const std::string& config_dir, const std::string& object,
                          const std::string& work_dir) {
-  const std::string scene = work_dir + "/scene_" + object + ".pbtxt";
-  std::ofstream(scene) << "object: \"" << object << "\"\nseed: 1\n";
-  auto hand_options = aurora::config::LoadConfig<aurora::config::HandOptions>(config_dir + "/hand_lockstep.pbtxt");
-  hand_options.set_sim_scene_file(scene);
-  auto camera_options = aurora::config::LoadConfig<aurora::config::CameraOptions>(config_dir + "/camera_lockstep.pbtxt");
-  camera_options.mutable_sim()->set_sim_scene_file(scene);
-  const std::string cfg = config_dir + "/x.pbtxt";  // resolves rig_calibration.pbtxt
-
+  aurora::eval::EpisodeSpec spec;
+  spec.object = object;
+  spec.config_dir = config_dir;
+  spec.work_dir = work_dir;
+  spec.planner = aurora::config::LoadConfig<aurora::config::PlannerOptions>(config_dir + "/planner.pbtxt").strategy();
+  const aurora::eval::EpisodeRecord rec = aurora::eval::RunInProcess(spec);
   EpisodeResult r;
-  const double t0 = aurora::bus::MonotonicSeconds();
-  lcm::LCM lcm("memq://");
-  aurora::bus::EventLoop loop(&lcm);
-  ServiceHost<aurora::hand::HandService, aurora::config::HandOptions> hand(&lcm, &loop, "hand", cfg, hand_options);
-  ServiceHost<aurora::camera::CameraService, aurora::config::CameraOptions> camera(&lcm, &loop, "camera", cfg, camera_options);
-  ServiceHost<aurora::tracker::TrackerService, aurora::config::TrackerOptions> tracker(&lcm, &loop, "tracker", config_dir + "/tracker.pbtxt");
-  ServiceHost<aurora::fusion::FusionService, aurora::config::FusionOptions> fusion(&lcm, &loop, "fusion", config_dir + "/fusion.pbtxt");
-  ServiceHost<aurora::planner::PlannerService, aurora::config::PlannerOptions> planner(&lcm, &loop, "planner", config_dir + "/planner.pbtxt");
-  aurora::bus::Bus probe(&lcm, aurora::bus::BusOptions{"bench", 5, 100});
-  aurora::point_cloud_t cloud;
-  aurora::mesh_t mesh;
-  bool have_mesh = false;
-  probe.Subscribe<aurora::point_cloud_t>(aurora::channels::kFusedCloud, [&](const aurora::point_cloud_t& c) { cloud = c; });
-  probe.Subscribe<aurora::mesh_t>(aurora::channels::kMesh, [&](const aurora::mesh_t& m) {
-    mesh = m;
-    have_mesh = true;
-  });
-  r.finished = loop.RunUntil([&] { return have_mesh; }, 300.0);
-  r.wall_s = aurora::bus::MonotonicSeconds() - t0;
+  r.finished = rec.finished;
+  r.wall_s = rec.wall_s;
   if (!r.finished) return r;
-
-  const aurora::mesh::ObjectModel truth = aurora::mesh::MakeObject(object);
-  std::vector<Eigen::Vector3f> points;
-  for (const auto& p : cloud.p_m) points.emplace_back(p[0], p[1], p[2]);
-  aurora::mesh::TriangleMesh recon;
-  for (const auto& v : mesh.vertex_m) recon.vertices.emplace_back(v[0], v[1], v[2]);
-  for (const auto& t : mesh.triangle) recon.triangles.emplace_back(t[0], t[1], t[2]);
-  r.keyframes = cloud.num_keyframes;
-  r.points = cloud.num_points;
-  r.triangles = mesh.num_triangles;
-  r.closed = mesh.watertight;
-  r.pcd = aurora::eval::PointCloudFScores(points, truth.mesh, 10000, 1);
-  r.mesh = aurora::eval::MeshFScores(recon, truth.mesh, 10000, 2);
+  r.keyframes = rec.cloud.num_keyframes;
+  r.points = rec.cloud.num_points;
+  r.triangles = rec.mesh.num_triangles;
+  r.closed = rec.mesh.watertight;
+  r.pcd = aurora::eval::PointCloudFScores(aurora::eval::Points(rec.cloud), rec.truth.mesh, 10000, 1);
+  r.mesh = aurora::eval::MeshFScores(aurora::eval::Mesh(rec.mesh), rec.truth.mesh, 10000, 2);
   return r;
 }
 

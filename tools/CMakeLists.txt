@@ -12,3 +12,8 @@ add_executable(aurora-teleop teleop.cc)
 target_link_libraries(aurora-teleop PRIVATE aurora_common)
 aurora_warnings(aurora-teleop)
 install(TARGETS aurora-teleop RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(aurora-run run.cc)
+target_link_libraries(aurora-run PRIVATE aurora_eval)
+target_compile_definitions(aurora-run PRIVATE AURORA_CONFIG_DIR_FOR_TOOLS="${AURORA_CONFIG_DIR}")
+aurora_warnings(aurora-run)
