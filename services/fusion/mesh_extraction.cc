@@ -77,6 +77,7 @@ MeshResult ExtractMesh(const std::vector<FusedPoint>& cloud, const config::Meshi
   MeshResult result;
   for (int pass = 0; pass < 3; ++pass) {
     o3d_mesh->RemoveNonManifoldEdges();
+    o3d_mesh->OrientTriangles();  // consistent winding, so every boundary loop can be followed
     result.mesh = FromOpen3d(*o3d_mesh);
     mesh::FillHoles(&result.mesh);
     result.closed = mesh::IsClosed(result.mesh);

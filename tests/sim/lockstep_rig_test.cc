@@ -176,9 +176,9 @@ TEST(LockstepRigTest, TheFusedCloudOfTrueKeyframesLiesOnTheObjectAndGrows) {
   ASSERT_TRUE(loop.RunUntil([&] { return !meshes.empty(); }, 30.0));
   const aurora::mesh_t& m = meshes.front();
   EXPECT_EQ(m.utime, c.utime);
-  // Known shortfall: on this partial scan Open3D's Poisson leaves ~170 boundary edges
-  // (cracks); the repair in ExtractMesh closes most of them but ~20 remain, so `watertight`
-  // is false here (the sampled sphere and box of mesh_extraction_test come out closed).
+  // On this partial scan Open3D's Poisson leaves ~170 boundary edges (cracks); the repair in
+  // ExtractMesh (non-manifold edges cut, winding made consistent, loops fanned) closes them.
+  EXPECT_TRUE(m.watertight);
   mesh::TriangleMesh recon;
   for (const auto& v : m.vertex_m) recon.vertices.emplace_back(v[0], v[1], v[2]);
   for (const auto& t : m.triangle) recon.triangles.emplace_back(t[0], t[1], t[2]);
