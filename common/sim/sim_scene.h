@@ -28,6 +28,9 @@ SimScene LoadSimScene(const std::string& scene_path);
 // Radius of the bounding sphere of `mesh` about the origin.
 double BoundingRadius(const mesh::TriangleMesh& mesh);
 
+// The splitmix64 finaliser of x + golden ratio: a well-mixed 64-bit value per input.
+uint64_t SplitMix64(uint64_t x);
+
 // A named, independent random stream of the scene's seed ("slip", "depth_noise", ...).
 uint64_t DeriveSeed(uint64_t scene_seed, const std::string& stream);
 

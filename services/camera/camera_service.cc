@@ -7,29 +7,9 @@
 #include "common/bus/clock.h"
 #include "common/config/config_loader.h"
 #include "common/geometry/pose.h"
-#include "common/proto/sim_scene.pb.h"
 #include "common/sim/sim_scene.h"
 
 namespace aurora::camera {
-namespace {
-
-// A frame's noise seed: the scene seed mixed with the frame's tick or number (splitmix64).
-uint64_t FrameSeed(uint64_t seed, int64_t n) {
-  uint64_t z = seed + 0x9E3779B97F4A7C15ULL * static_cast<uint64_t>(n + 1);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
-uint64_t SceneSeed(const config::CameraOptions& options, const std::string& config_path) {
-  if (options.source() != config::CameraOptions::SIM) return 0;
-  const uint64_t scene_seed = config::LoadConfig<config::SimSceneOptions>(
-                                  config::ResolveConfigPath(config_path, options.sim().sim_scene_file()))
-                                  .seed();
-  return sim::DeriveSeed(scene_seed, "depth_noise");
-}
-
-}  // namespace
 
 void ToLcm(const config::CameraModel& camera, int64_t utime, aurora::camera_intrinsics_t* msg) {
   msg->utime = utime;
@@ -89,7 +69,7 @@ CameraService::CameraService(const config::CameraOptions& options,
       source_errors_(context.status->Counter("source_errors")),
       last_frame_us_(context.status->Counter("last_frame_us")) {
   source_ = MakeCameraSource(options_, context_.config_path, rig_);
-  seed_ = SceneSeed(options_, context_.config_path);
+  seed_ = sim::DeriveSeed(source_->seed(), "depth_noise");
   if (options_.source() == config::CameraOptions::SIM) {
     context_.bus->Subscribe<aurora::hand_state_t>(
         channels::kHandState, [this](const aurora::hand_state_t& s) { OnHandState(s); });
@@ -138,7 +118,11 @@ void CameraService::Produce(int64_t seq, int64_t utime, int64_t tick) {
   const double t0 = bus::MonotonicSeconds();
   next_seq_ = seq + 1;
   try {
-    if (!source_->Next(seq, hand_, FrameSeed(seed_, tick >= 0 ? tick : seq), &frame_)) return;
+    // This frame's noise seed: the stream's seed mixed with the tick (lockstep) or number.
+    const uint64_t n = static_cast<uint64_t>(tick >= 0 ? tick : seq);
+    if (!source_->Next(seq, hand_, sim::SplitMix64(seed_ + 0x9E3779B97F4A7C15ULL * n), &frame_)) {
+      return;
+    }
     const aurora::rgbd_frame_t msg =
         ToLcm(frame_, rig_.camera_id, source_->kind(), utime, seq, tick,
               options_.compression() == config::CameraOptions::COMPRESSED, options_.jpeg_quality());

@@ -29,8 +29,6 @@ class CameraService {
   CameraService(const config::CameraOptions& options, const bus::ServiceContext& context);
   ~CameraService();
 
-  int64_t frames_published() const { return next_seq_; }
-
  private:
   void OnTimer();
   void OnHandState(const aurora::hand_state_t& state);

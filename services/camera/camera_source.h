@@ -41,6 +41,8 @@ class CameraSource {
   virtual int8_t kind() const = 0;
   // Frames available (-1: unlimited).
   virtual int64_t size() const { return -1; }
+  // The seed of the source's randomness (sim: the scene's), 0 for deterministic sources.
+  virtual uint64_t seed() const { return 0; }
 };
 
 // The source the options name. `config_path` resolves relative paths.

@@ -19,6 +19,7 @@ class SimSource : public CameraSource {
   bool Next(int64_t seq, const std::optional<HandSnapshot>& hand, uint64_t noise_seed,
             CameraFrame* out) override;
   int8_t kind() const override;
+  uint64_t seed() const override { return scene_.seed; }
 
   const mesh::ObjectModel& object() const { return scene_.object; }
   const sim::HandModel& hand_model() const { return *hand_model_; }
