@@ -7,6 +7,7 @@
 #include "common/bus/channels.h"
 #include "common/bus/clock.h"
 #include "common/config/config_loader.h"
+#include "common/geometry/pose.h"
 
 namespace aurora::planner {
 
@@ -22,6 +23,14 @@ PlannerService::PlannerService(const config::PlannerOptions& options,
   } catch (const std::invalid_argument& e) {
     throw config::ConfigError(context.config_path + ": field 'strategy': " + e.what());
   }
+  if (options.has_rig_calibration_file()) {
+    input_.X_WC = config::LoadRig(config::ResolveConfigPath(context.config_path,
+                                                            options.rig_calibration_file()))
+                      .X_WC;
+  }
+  input_.seed = options.seed();
+  input_.segment_rotation_rad =
+      options.rotation_rate_deg_s() * options.segment_duration_s() * 3.14159265358979323846 / 180.0;
   context_.bus->Subscribe<aurora::hand_state_t>(
       channels::kHandState, [this](const aurora::hand_state_t& s) { OnHandState(s); });
   context_.bus->Subscribe<aurora::object_pose_t>(
@@ -45,12 +54,22 @@ void PlannerService::OnHandState(const aurora::hand_state_t& state) {
 }
 
 void PlannerService::OnObjectPose(const aurora::object_pose_t& pose) {
+  input_.X_WO = input_.X_WC * geometry::FromLcm(pose.X_CO);
   if (pose.is_keyframe) last_keyframe_utime_ = std::max(last_keyframe_utime_, pose.utime);
 }
 
 void PlannerService::OnCloud(const aurora::point_cloud_t& cloud) {
   cloud_utime_ = std::max(cloud_utime_, cloud.utime);
   cloud_points_ = cloud.num_points;
+  input_.points_O.resize(cloud.p_m.size());
+  for (size_t i = 0; i < cloud.p_m.size(); ++i) {
+    input_.points_O[i] = Eigen::Vector3f(cloud.p_m[i][0], cloud.p_m[i][1], cloud.p_m[i][2]);
+  }
+  input_.view_dirs_O.resize(cloud.view_dir.size());
+  for (size_t i = 0; i < cloud.view_dir.size(); ++i) {
+    input_.view_dirs_O[i] =
+        Eigen::Vector3f(cloud.view_dir[i][0], cloud.view_dir[i][1], cloud.view_dir[i][2]);
+  }
   MaybePlan();
 }
 
@@ -88,7 +107,8 @@ void PlannerService::MaybePlan() {
     return;
   }
   const double t0 = bus::MonotonicSeconds();
-  const Decision d = strategy_->Plan(PlanningInput{step_});
+  input_.step = step_;
+  const Decision d = strategy_->Plan(input_);
   const auto planning_ms = static_cast<float>(1e3 * (bus::MonotonicSeconds() - t0));
   const auto axis = static_cast<int8_t>(d.action);
 
@@ -102,6 +122,21 @@ void PlannerService::MaybePlan() {
     rec.action.push_back(static_cast<int8_t>(kActions[i]));
     rec.score.push_back(d.scores[i]);
   }
+  for (int k = 0; k < 3; ++k) {
+    rec.nbv_dir_O[k] = d.nbv_dir_O[k];
+    rec.nbv_dir_W[k] = d.nbv_dir_W[k];
+  }
+  rec.num_directions = d.num_directions;
+  rec.num_hits = d.num_hits;
+  rec.num_misses = d.num_misses;
+  rec.num_interpolated = d.num_interpolated;
+  rec.u_q95 = d.u_q95;
+  rec.u_mean = d.u_mean;
+  rec.u_max = d.u_max;
+  rec.u_eta_max = d.u_eta_max;
+  rec.gp_update_ms = d.gp_update_ms;
+  rec.scoring_ms = d.scoring_ms;
+  rec.action_mapping_ms = d.action_mapping_ms;
   rec.cloud_points = cloud_points_;
   rec.total_ms = planning_ms;
   context_.bus->Publish(channels::kPlan, rec);

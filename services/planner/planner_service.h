@@ -8,6 +8,7 @@
 #include "aurora/object_pose_t.hpp"
 #include "aurora/point_cloud_t.hpp"
 #include "common/bus/service_context.h"
+#include "common/config/rig_calibration.h"
 #include "services/planner/proto/planner_options.pb.h"
 #include "services/planner/strategy.h"
 
@@ -60,6 +61,7 @@ class PlannerService {
   int64_t last_keyframe_utime_ = -1;
   int64_t cloud_utime_ = -1;
   int32_t cloud_points_ = 0;
+  PlanningInput input_;             // the latest cloud, pose and the rig, for the strategy
 
   int64_t& commands_;
   int64_t& episodes_;

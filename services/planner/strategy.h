@@ -1,9 +1,13 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "common/sim/hand_model.h"
 
@@ -13,13 +17,27 @@ namespace aurora::planner {
 inline constexpr std::array<sim::Axis, 3> kActions = {sim::Axis::kNegX, sim::Axis::kNegY,
                                                       sim::Axis::kPosZ};
 
+// What a strategy sees at a planning step (the planner service fills it from the bus).
 struct PlanningInput {
-  int step = 0;  // 0 for the episode's first action
+  int step = 0;                               // 0 for the episode's first action
+  uint64_t seed = 0;                          // for randomised strategies; fixed per episode
+  std::vector<Eigen::Vector3f> points_O;      // the fused cloud P_t, object frame O
+  std::vector<Eigen::Vector3f> view_dirs_O;   // per point, unit towards the camera; may be empty
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();  // object in the hand frame W, now
+  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();  // camera in W (rig calibration)
+  double segment_rotation_rad = 0;            // nominal rotation of one segment
 };
 
+// A strategy's answer: the action, a score for every action, and (for the active
+// strategies) the diagnostics a plan record carries.
 struct Decision {
   sim::Axis action = sim::Axis::kPosZ;
   std::array<float, 3> scores{};  // one per kActions entry
+  Eigen::Vector3d nbv_dir_O = Eigen::Vector3d::Zero();  // unit next-best-view direction
+  Eigen::Vector3d nbv_dir_W = Eigen::Vector3d::Zero();
+  int num_directions = 0, num_hits = 0, num_misses = 0, num_interpolated = 0;
+  float u_q95 = 0, u_mean = 0, u_max = 0, u_eta_max = 0;
+  float gp_update_ms = 0, scoring_ms = 0, action_mapping_ms = 0;
 };
 
 // A planning strategy behind one interface, chosen by name (--planner / `strategy`).
