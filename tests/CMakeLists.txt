@@ -51,3 +51,13 @@ add_test(NAME networked.sim_session_respawn_and_stop
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(networked.sim_session_respawn_and_stop PROPERTIES
   LABELS networked TIMEOUT 120 RUN_SERIAL TRUE)
+
+# Networked: the same seeded episode in-process and multi-process (procman file, lcm-logger),
+# and replays of the recording (own log reader; lcm-logplayer into fresh processes).
+add_test(NAME networked.episode_modes_and_replay
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/run_in_netns.sh
+                 ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/episode_modes_test.py
+                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(networked.episode_modes_and_replay PROPERTIES
+  LABELS networked TIMEOUT 300 RUN_SERIAL TRUE)

@@ -1,49 +1,91 @@
-// aurora-run: one episode, written up. Until the multi-process runner lands, --in-process is
-// required: every service on one memq:// bus in lockstep, true poses.
+// aurora-run: one closed-loop episode (camera -> tracker -> fusion -> planner -> hand), written
+// up.
 //
 //   aurora-run --object NAME|PATH [--object-size-m S] [--planner P] [--seed N] [--budget-s 30]
-//              [--true-poses] --in-process --out DIR
+//              [--true-poses] [--in-process] --out DIR
 //
-// Writes DIR/report.json, DIR/report.md, DIR/fused.ply, DIR/mesh.ply.
+// Default: every service a process of its own over LCM (UDP multicast on loopback, a URL of
+// the run's own), launched from procman/sim.pmd by procman/aurora-launch with the episode's
+// lockstep configs, recorded by lcm-logger into DIR/run/session.lcmlog; the report is
+// computed from that log. --in-process: the same service classes on one memq:// bus in one
+// thread. Both write DIR/report.json, DIR/report.md, DIR/fused.ply, DIR/mesh.ply.
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <string>
 
-#include "aurora/hand_command_t.hpp"
+#include <lcm/lcm-cpp.hpp>
+
 #include "common/bus/allocator_tuning.h"
+#include "common/bus/bus.h"
+#include "common/bus/channels.h"
+#include "common/bus/clock.h"
+#include "common/bus/event_loop.h"
 #include "common/config/config_loader.h"
-#include "common/mesh/mesh_io.h"
+#include "common/sim/sim_scene.h"
 #include "eval/episode_runner.h"
-#include "eval/metrics.h"
+#include "eval/report.h"
 #include "services/planner/strategy.h"
+#include "tools/session_launcher.h"
 
 namespace {
-
-const char* ActionName(int8_t a) {
-  switch (a) {
-    case aurora::hand_command_t::AXIS_NEG_X: return "-x";
-    case aurora::hand_command_t::AXIS_NEG_Y: return "-y";
-    case aurora::hand_command_t::AXIS_POS_Z: return "+z";
-    default: return "stop";
-  }
-}
-
-std::string Json(const std::vector<aurora::eval::FScore>& f) {
-  char b[128];
-  std::snprintf(b, sizeof(b), "{\"2mm\": %.4f, \"5mm\": %.4f, \"10mm\": %.4f}", f[0].f, f[1].f, f[2].f);
-  return b;
-}
 
 int Usage(const char* why) {
   std::fprintf(stderr,
                "aurora-run: %s\nusage: aurora-run --object NAME|PATH [--object-size-m S] "
-               "[--planner P] [--seed N] [--budget-s 30] [--true-poses] --in-process --out DIR\n",
+               "[--planner P] [--seed N] [--budget-s 30] [--true-poses] [--in-process] --out DIR\n",
                why);
   return 2;
+}
+
+bool Exists(const std::string& path) {
+  struct stat st {};
+  return stat(path.c_str(), &st) == 0;
+}
+
+// The multi-process episode: returns the record read back from the session's log.
+aurora::eval::EpisodeRecord RunMultiProcess(const std::string& out,
+                                            double wall_limit_s, std::string* log) {
+  using namespace aurora;
+  const std::string config_dir = out + "/config";
+  const std::string url = tools::PrivateLcmUrl();
+  const double t0 = bus::MonotonicSeconds();
+  lcm::LCM lcm(url);
+  if (!lcm.good()) throw std::runtime_error("cannot open LCM at " + url + " (is multicast set up? ./aurora setup)");
+  bus::EventLoop loop(&lcm);
+  bus::Bus probe(&lcm, bus::BusOptions{"aurora-run", 5, 1000});
+  bool have_mesh = false;
+  probe.Subscribe<aurora::mesh_t>(channels::kMesh, [&](const aurora::mesh_t&) { have_mesh = true; });
+  probe.Subscribe<aurora::plan_record_t>(channels::kPlan, [&](const aurora::plan_record_t& p) {
+    std::printf("  plan step %d: %s (%.1f ms)\n", p.step, eval::ActionName(p.chosen_action), p.total_ms);
+    std::fflush(stdout);
+  });
+  tools::SessionLauncher session(AURORA_PROCMAN_DIR_FOR_TOOLS "/sim.pmd", "start-sim", out + "/run",
+                                 {{"AURORA_BIN", tools::ExecutableDir()},
+                                  {"AURORA_CONFIG_DIR", config_dir},
+                                  {"AURORA_LCM_URL", url}},
+                                 out + "/launcher.log");
+  loop.AddPeriodic(0.1, [] {});  // wake up to look at the launcher
+  bool launcher_died = false;
+  loop.RunUntil([&] { return have_mesh || (launcher_died = !session.Running()); }, wall_limit_s);
+  const int status = session.Stop();
+  if (launcher_died || (status != 0 && !have_mesh)) {
+    throw std::runtime_error("the session stopped before the episode ended (launcher exit " +
+                             std::to_string(status) + "); see " + out + "/launcher.log and " + out +
+                             "/run/*.log");
+  }
+  if (status != 0) {
+    std::fprintf(stderr, "aurora-run: the session did not stop cleanly (launcher exit %d); see %s/run/*.log\n",
+                 status, out.c_str());
+  }
+  *log = out + "/run/session.lcmlog";
+  eval::EpisodeRecord r = eval::RecordFromLog(*log);
+  r.finished = have_mesh && r.finished;
+  r.wall_s = bus::MonotonicSeconds() - t0;
+  r.truth = sim::LoadSimScene(config_dir + "/sim_scene.pbtxt").object;
+  return r;
 }
 
 }  // namespace
@@ -75,88 +117,63 @@ int main(int argc, char** argv) {
     return Usage(e.what());
   }
   if (out.empty()) return Usage("--out DIR is required");
-  if (!in_process) {
-    return Usage("the multi-process episode runner is not built yet: add --in-process");
-  }
   if (!(spec.budget_s > 0)) return Usage("--budget-s must be > 0");
   // Refuse what cannot work before anything runs: the planner, the out dir, the object.
-  try {
-    aurora::planner::MakeStrategy(spec.planner);
-  } catch (const std::exception& e) {
-    return Usage(e.what());
+  const auto names = aurora::planner::StrategyNames();
+  if (std::find(names.begin(), names.end(), spec.planner) == names.end()) {
+    std::string known;
+    for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+    return Usage(("unknown planner '" + spec.planner + "' (built: " + known + ")").c_str());
   }
   mkdir(out.c_str(), 0755);
   if (access(out.c_str(), W_OK) != 0) {
     std::fprintf(stderr, "aurora-run: cannot write to the out dir '%s'\n", out.c_str());
     return 2;
   }
+  if (!in_process && Exists(out + "/run")) {
+    std::fprintf(stderr, "aurora-run: '%s/run' holds an earlier recorded run; choose another --out or remove it\n",
+                 out.c_str());
+    return 2;
+  }
   spec.work_dir = out;
   aurora::eval::EpisodeRecord r;
+  std::string log;
   try {
-    r = aurora::eval::RunInProcess(spec);
+    if (in_process) {
+      r = aurora::eval::RunInProcess(spec);
+    } else {
+      aurora::eval::WriteEpisodeConfigs(spec, out + "/config", aurora::eval::EpisodeMode::kMultiProcess);
+      r = RunMultiProcess(out, 600, &log);
+    }
   } catch (const aurora::config::ConfigError& e) {
     std::fprintf(stderr, "aurora-run: %s\n", e.what());
     return 2;
-  }
-  if (!r.finished) {
-    std::fprintf(stderr, "aurora-run: the episode did not finish within the wall-clock limit\n");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "aurora-run: %s\n", e.what());
     return 1;
   }
-  const auto points = aurora::eval::Points(r.cloud);
-  const auto mesh = aurora::eval::Mesh(r.mesh);
-  const auto pcd = aurora::eval::PointCloudFScores(points, r.truth.mesh, 10000, 1);
-  const auto mesh_f = aurora::eval::MeshFScores(mesh, r.truth.mesh, 10000, 2);
-  std::vector<double> f5;
-  std::ostringstream timeline;
-  for (size_t k = 0; k < r.cloud_at_second.size(); ++k) {
-    const double f = r.cloud_at_second[k].empty()
-                         ? 0.0
-                         : aurora::eval::PointCloudFScores(r.cloud_at_second[k], r.truth.mesh, 4000, 3)[1].f;
-    f5.push_back(f);
-    timeline << (k ? ", " : "") << "{\"t_s\": " << k << ", \"f5_pcd\": " << f << ", \"q95\": null}";
+  if (!r.finished) {
+    std::fprintf(stderr, "aurora-run: the episode did not finish (no mesh) within the wall-clock limit\n");
+    return 1;
   }
-  std::ostringstream steps;
-  for (size_t i = 0; i < r.plans.size(); ++i) {
-    const auto& p = r.plans[i];
-    steps << (i ? ", " : "") << "{\"t_s\": " << r.plan_t_s[i] << ", \"action\": \""
-          << ActionName(p.chosen_action) << "\", \"scores\": {";
-    for (int a = 0; a < p.num_actions; ++a) {
-      steps << (a ? ", " : "") << "\"" << ActionName(p.action[a]) << "\": " << p.score[a];
-    }
-    steps << "}, \"planning_ms\": " << p.total_ms << "}";
+  aurora::eval::ReportInfo info;
+  info.object = spec.object;
+  info.planner = spec.planner;
+  info.seed = spec.seed;
+  info.budget_s = spec.budget_s;
+  info.mode = in_process ? "in-process" : "multi-process";
+  info.log = log;
+  const aurora::eval::EpisodeScores s = aurora::eval::Score(r);
+  try {
+    aurora::eval::WriteReport(out, info, r, s);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "aurora-run: %s\n", e.what());
+    return 1;
   }
-  aurora::mesh::SaveMeshPly(out + "/mesh.ply", mesh);
-  aurora::mesh::TriangleMesh cloud_only;
-  cloud_only.vertices = points;
-  aurora::mesh::SaveMeshPly(out + "/fused.ply", cloud_only);
-  {
-    std::ofstream j(out + "/report.json");
-    j << "{\n  \"object\": \"" << spec.object << "\",\n  \"planner\": \"" << spec.planner
-      << "\",\n  \"seed\": " << spec.seed << ",\n  \"budget_s\": " << spec.budget_s
-      << ",\n  \"pose_source\": \"true\",\n  \"pcd_fscore\": " << Json(pcd)
-      << ",\n  \"mesh_fscore\": " << Json(mesh_f) << ",\n  \"mesh_watertight\": "
-      << (r.mesh.watertight ? "true" : "false") << ",\n  \"f_auc\": " << aurora::eval::FAuc(f5)
-      << ",\n  \"timeline\": [" << timeline.str() << "],\n  \"plan_steps\": [" << steps.str()
-      << "],\n  \"timings_ms\": {\"tracker_per_frame\": " << r.tracker_ms_median
-      << ", \"fusion_last_keyframe\": " << r.fusion_ms_last << ", \"meshing\": "
-      << r.mesh.extraction_ms << "},\n  \"frames\": {\"published\": " << r.frames_published
-      << ", \"tracked\": " << r.frames_tracked << ", \"keyframes\": " << r.keyframes
-      << ", \"dropped\": " << r.frames_missing << "},\n  \"wall_s\": " << r.wall_s << "\n}\n";
-  }
-  {
-    std::ofstream m(out + "/report.md");
-    m << "# Episode: " << spec.object << ", planner " << spec.planner << ", seed " << spec.seed
-      << ", " << spec.budget_s << " s, true poses\n\n"
-      << "| | F@2 | F@5 | F@10 |\n|---|---|---|---|\n";
-    char row[160];
-    std::snprintf(row, sizeof(row), "| PCD-PCD | %.3f | %.3f | %.3f |\n| Mesh-Mesh | %.3f | %.3f | %.3f |\n",
-                  pcd[0].f, pcd[1].f, pcd[2].f, mesh_f[0].f, mesh_f[1].f, mesh_f[2].f);
-    m << row << "\nMesh closed: " << (r.mesh.watertight ? "yes" : "no") << "; F-AUC (PCD F@5) "
-      << aurora::eval::FAuc(f5) << "; " << r.keyframes << " keyframes of " << r.frames_published
-      << " frames; " << r.wall_s << " s wall.\n\nPlots and renders come with the report issue work.\n";
-  }
-  std::printf("%s / %s: PCD F@2/5/10 %.3f/%.3f/%.3f, Mesh %.3f/%.3f/%.3f, closed %s, %.1f s wall -> %s\n",
-              spec.object.c_str(), spec.planner.c_str(), pcd[0].f, pcd[1].f, pcd[2].f, mesh_f[0].f,
-              mesh_f[1].f, mesh_f[2].f, r.mesh.watertight ? "yes" : "no", r.wall_s, out.c_str());
+  std::printf("%s / %s (%s): PCD F@2/5/10 %.3f/%.3f/%.3f, Mesh %.3f/%.3f/%.3f, closed %s, F-AUC %.3f, "
+              "%.1f s wall -> %s/report.md\n",
+              spec.object.c_str(), spec.planner.c_str(), info.mode.c_str(), s.pcd[0].f, s.pcd[1].f, s.pcd[2].f,
+              s.mesh[0].f, s.mesh[1].f, s.mesh[2].f, r.mesh.watertight ? "yes" : "no", s.f_auc, r.wall_s,
+              out.c_str());
   return 0;
 }

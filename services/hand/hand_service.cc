@@ -84,7 +84,25 @@ HandService::HandService(const config::HandOptions& options, const bus::ServiceC
   if (lockstep()) {
     context_.bus->Subscribe<aurora::object_pose_t>(
         channels::kObjectPose, [this](const aurora::object_pose_t& p) { OnPose(p); });
-    timer_ = context_.loop->AddOneShot(0.0, [this] { PublishFirstTick(); });
+    waiting_for_.insert(options_.lockstep_start_after().begin(), options_.lockstep_start_after().end());
+    if (waiting_for_.empty()) {
+      timer_ = context_.loop->AddOneShot(0.0, [this] { PublishFirstTick(); });
+    } else {
+      context_.bus->Subscribe<aurora::service_status_t>(
+          channels::kStatus, [this](const aurora::service_status_t& s) { OnStartHeartbeat(s); });
+      timer_ = context_.loop->AddOneShot(options_.lockstep_start_timeout_s(), [this] {
+        if (tick_ >= 0) return;
+        std::string missing;
+        for (const std::string& s : waiting_for_) missing += (missing.empty() ? "" : ", ") + s;
+        const std::string why = "lockstep: no heartbeat from " + missing + " within " +
+                                std::to_string(options_.lockstep_start_timeout_s()) +
+                                " s; starting the clock anyway";
+        context_.status->ReportError(why);
+        std::fprintf(stderr, "[hand] %s\n", why.c_str());
+        waiting_for_.clear();
+        PublishFirstTick();
+      });
+    }
   } else {
     context_.bus->Subscribe<aurora::service_status_t>(
         channels::kStatus, [this](const aurora::service_status_t& s) { OnHeartbeat(s); });
@@ -187,6 +205,14 @@ void HandService::PublishFirstTick() {
   PublishState(TickUtime(0), 0);
   ArmLockstepTimeout();
   MaybeAdvanceLockstep();  // a command may already have come
+}
+
+void HandService::OnStartHeartbeat(const aurora::service_status_t& msg) {
+  if (tick_ >= 0 || waiting_for_.empty()) return;
+  waiting_for_.erase(msg.service);
+  if (!waiting_for_.empty()) return;
+  context_.loop->Cancel(timer_);
+  PublishFirstTick();
 }
 
 void HandService::OnPose(const aurora::object_pose_t& msg) {

@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <set>
 #include <string>
 
 #include "aurora/hand_command_t.hpp"
@@ -68,6 +69,7 @@ class HandService {
   void RealTimeTick();
   // LOCKSTEP.
   void PublishFirstTick();
+  void OnStartHeartbeat(const aurora::service_status_t& msg);
   void MaybeAdvanceLockstep();
   void OnLockstepTimeout();
   void ArmLockstepTimeout();
@@ -91,6 +93,7 @@ class HandService {
   int64_t tick_ = -1;
   bool acked_ = false;    // the last published tick was consumed (or given up)
   bool pending_ = false;  // a command or e-stop event since the last published tick
+  std::set<std::string> waiting_for_;  // lockstep_start_after services not heard from yet
 
   int64_t& commands_received_;
   int64_t& commands_accepted_;

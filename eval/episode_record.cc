@@ -1,0 +1,218 @@
+#include "eval/episode_record.h"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <stdexcept>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "aurora/episode_control_t.hpp"
+#include "aurora/hand_state_t.hpp"
+#include "aurora/object_pose_t.hpp"
+#include "aurora/rgbd_frame_t.hpp"
+#include "aurora/service_status_t.hpp"
+#include "common/bus/bus.h"
+#include "common/bus/channels.h"
+
+namespace aurora::eval {
+namespace {
+
+template <class Message>
+bool Decode(const void* data, int size, Message* out) {
+  try {
+    return out->decode(data, 0, size) == size;
+  } catch (const std::exception&) {  // a garbage array length
+    return false;
+  }
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+int64_t FileSize(const std::string& path) {
+  struct stat st {};
+  return stat(path.c_str(), &st) == 0 ? static_cast<int64_t>(st.st_size) : -1;
+}
+
+// Walks a log event by event; `fn` gets each. @throws LogError.
+template <class Fn>
+void WalkLog(const std::string& path, Fn&& fn) {
+  const int64_t size = FileSize(path);
+  if (size < 0) throw LogError(path + ": no such log file");
+  lcm::LogFile log(path, "r");
+  if (!log.good()) throw LogError(path + ": cannot open the log for reading");
+  int64_t events = 0;
+  int64_t at = 0;  // the end of the last whole event (a short read leaves the file at its end)
+  while (const lcm::LogEvent* e = log.readNextEvent()) {
+    fn(*e);
+    ++events;
+    at = std::ftell(log.getFilePtr());
+  }
+  if (events == 0) {
+    throw LogError(path + (size == 0 ? ": the log is empty" : ": not an LCM log (no event could be read)"));
+  }
+  if (at != size) {
+    throw LogError(path + ": corrupt or truncated log: reading stopped after event " +
+                   std::to_string(events) + " at byte " + std::to_string(at) + " of " +
+                   std::to_string(size));
+  }
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3f> Points(const aurora::point_cloud_t& cloud) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(cloud.p_m.size());
+  for (const auto& p : cloud.p_m) out.emplace_back(p[0], p[1], p[2]);
+  return out;
+}
+
+mesh::TriangleMesh Mesh(const aurora::mesh_t& m) {
+  mesh::TriangleMesh out;
+  for (const auto& v : m.vertex_m) out.vertices.emplace_back(v[0], v[1], v[2]);
+  for (const auto& t : m.triangle) out.triangles.emplace_back(t[0], t[1], t[2]);
+  return out;
+}
+
+void EpisodeRecorder::Attach(bus::Bus* bus) {
+  bus->Subscribe<aurora::hand_state_t>(channels::kHandState,
+                                       [this](const aurora::hand_state_t& s) { OnHandState(s.utime); });
+  bus->Subscribe<aurora::object_pose_t>(channels::kObjectPose, [this](const aurora::object_pose_t& p) {
+    OnPose(p.is_keyframe, p.processing_ms);
+  });
+  bus->Subscribe<aurora::point_cloud_t>(channels::kFusedCloud,
+                                        [this](const aurora::point_cloud_t& c) { OnCloud(c); });
+  bus->Subscribe<aurora::plan_record_t>(channels::kPlan, [this](const aurora::plan_record_t& p) { OnPlan(p); });
+  bus->Subscribe<aurora::mesh_t>(channels::kMesh, [this](const aurora::mesh_t& m) { OnMesh(m); });
+  bus->Subscribe<aurora::episode_control_t>(channels::kEpisode, [this](const aurora::episode_control_t& c) {
+    if (c.command == aurora::episode_control_t::COMMAND_STOP) OnEpisodeStop(c.budget_s);
+  });
+  bus->Subscribe<aurora::service_status_t>(channels::kStatus, [this](const aurora::service_status_t& s) { OnStatus(s); });
+}
+
+void EpisodeRecorder::OnStatus(const aurora::service_status_t& s) {
+  if (s.service != "fusion") return;
+  for (int i = 0; i < s.num_counters; ++i) {
+    if (s.counter_name[i] == "last_integrate_us" && s.counter_value[i] > 0) OnFusionMs(s.counter_value[i] / 1e3);
+  }
+}
+
+bool EpisodeRecorder::Feed(const std::string& channel, const void* data, int size) {
+  if (channel == channels::kHandState) {
+    aurora::hand_state_t s;
+    if (!Decode(data, size, &s)) return false;
+    OnHandState(s.utime);
+  } else if (channel == channels::kRgbd) {
+    // Counted without decoding the images: the fingerprint is enough to tell a frame.
+    if (size < 8 || bus::ReadFingerprint(data, size) != aurora::rgbd_frame_t::getHash()) return false;
+    OnFrame();
+  } else if (channel == channels::kObjectPose) {
+    aurora::object_pose_t p;
+    if (!Decode(data, size, &p)) return false;
+    OnPose(p.is_keyframe, p.processing_ms);
+  } else if (channel == channels::kFusedCloud) {
+    aurora::point_cloud_t c;
+    if (!Decode(data, size, &c)) return false;
+    OnCloud(c);
+  } else if (channel == channels::kPlan) {
+    aurora::plan_record_t p;
+    if (!Decode(data, size, &p)) return false;
+    OnPlan(p);
+  } else if (channel == channels::kMesh) {
+    aurora::mesh_t m;
+    if (!Decode(data, size, &m)) return false;
+    OnMesh(m);
+  } else if (channel == channels::kEpisode) {
+    aurora::episode_control_t c;
+    if (!Decode(data, size, &c)) return false;
+    if (c.command == aurora::episode_control_t::COMMAND_STOP) OnEpisodeStop(c.budget_s);
+  } else if (channel == channels::kStatus) {
+    aurora::service_status_t s;
+    if (!Decode(data, size, &s)) return false;
+    OnStatus(s);
+  }
+  return true;
+}
+
+void EpisodeRecorder::OnHandState(int64_t utime) {
+  if (record_.start_utime < 0) record_.start_utime = utime;
+  last_hand_utime_ = std::max(last_hand_utime_, utime);
+}
+
+void EpisodeRecorder::OnPose(bool is_keyframe, float processing_ms) {
+  ++record_.frames_tracked;
+  if (is_keyframe) ++record_.keyframes;
+  tracker_ms_.push_back(processing_ms);
+}
+
+void EpisodeRecorder::OnCloud(const aurora::point_cloud_t& cloud) {
+  if (!clouds_.empty() && cloud.utime < clouds_.back().first) clouds_.clear();  // a new episode
+  record_.cloud = cloud;
+  clouds_.emplace_back(cloud.utime, Points(cloud));
+}
+
+void EpisodeRecorder::OnPlan(const aurora::plan_record_t& plan) {
+  record_.plans.push_back(plan);
+  record_.plan_t_s.push_back(record_.start_utime < 0 ? 0.0
+                                                     : std::max(0.0, (plan.utime - record_.start_utime) * 1e-6));
+}
+
+void EpisodeRecorder::OnMesh(const aurora::mesh_t& mesh) {
+  record_.mesh = mesh;
+  has_mesh_ = true;
+}
+
+void EpisodeRecorder::OnEpisodeStop(double budget_s) { record_.budget_s = budget_s; }
+
+EpisodeRecord EpisodeRecorder::Finish() const {
+  EpisodeRecord r = record_;
+  r.finished = has_mesh_;
+  r.frames_missing = std::max<int64_t>(0, r.frames_published - r.frames_tracked);
+  r.tracker_ms_median = Median(tracker_ms_);
+  r.fusion_ms_median = Median(fusion_ms_);
+  double end_s = r.budget_s;
+  if (!(end_s > 0) && r.start_utime >= 0) end_s = (last_hand_utime_ - r.start_utime) * 1e-6;
+  r.cloud_at_second.clear();
+  size_t next = 0;  // clouds_ is in utime order
+  const std::vector<Eigen::Vector3f> none;
+  const std::vector<Eigen::Vector3f>* current = &none;
+  for (int k = 0; r.start_utime >= 0 && k <= static_cast<int>(end_s + 1e-9); ++k) {
+    const int64_t at = r.start_utime + static_cast<int64_t>(k) * 1000000;
+    while (next < clouds_.size() && clouds_[next].first <= at) current = &clouds_[next++].second;
+    r.cloud_at_second.push_back(*current);
+  }
+  return r;
+}
+
+std::vector<LogEvent> ReadLog(const std::string& path) {
+  std::vector<LogEvent> events;
+  WalkLog(path, [&](const lcm::LogEvent& e) {
+    const auto* p = static_cast<const uint8_t*>(e.data);
+    events.push_back(LogEvent{e.timestamp, e.channel, std::vector<uint8_t>(p, p + e.datalen)});
+  });
+  return events;
+}
+
+void CheckLog(const std::string& path) {
+  WalkLog(path, [](const lcm::LogEvent&) {});
+}
+
+EpisodeRecord RecordFromLog(const std::string& path) {
+  EpisodeRecorder recorder;
+  int64_t bad = 0;
+  WalkLog(path, [&](const lcm::LogEvent& e) {
+    if (!recorder.Feed(e.channel, e.data, e.datalen)) ++bad;
+  });
+  if (bad > 0) {
+    std::fprintf(stderr, "%s: %lld data-path messages did not decode and were skipped\n", path.c_str(),
+                 static_cast<long long>(bad));
+  }
+  return recorder.Finish();
+}
+
+}  // namespace aurora::eval

@@ -1,0 +1,101 @@
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "aurora/mesh_t.hpp"
+#include "aurora/plan_record_t.hpp"
+#include "aurora/point_cloud_t.hpp"
+#include "aurora/service_status_t.hpp"
+#include "common/mesh/object_library.h"
+
+namespace aurora::bus {
+class Bus;
+}
+
+namespace aurora::eval {
+
+// What an episode produced, from its data-path messages alone (so a live run, a recorded log
+// and a replay give the same record for the same messages).
+struct EpisodeRecord {
+  bool finished = false;          // the mesh came out (before the wall-clock limit)
+  double wall_s = 0;
+  double budget_s = 0;            // from the episode STOP
+  mesh::ObjectModel truth;        // filled by the caller (the scene file)
+  aurora::point_cloud_t cloud{};  // the final fused cloud
+  aurora::mesh_t mesh{};          // the final mesh
+  std::vector<aurora::plan_record_t> plans;
+  std::vector<double> plan_t_s;   // rig time of each plan's cloud since the start
+  // The fused cloud as it stood at each whole second of rig time, 0 .. budget: the latest
+  // cloud whose utime (the last keyframe it integrates) is not later than that instant.
+  std::vector<std::vector<Eigen::Vector3f>> cloud_at_second;
+  int64_t frames_published = 0;   // AURORA_RGBD messages
+  int64_t frames_tracked = 0;     // AURORA_OBJECT_POSE messages
+  int64_t keyframes = 0;
+  int64_t frames_missing = 0;     // frames the tracker never answered
+  double tracker_ms_median = 0, fusion_ms_median = 0;
+  int64_t start_utime = -1;       // the first hand state (rig time)
+};
+
+// Builds an EpisodeRecord from messages in bus order.
+class EpisodeRecorder {
+ public:
+  // Subscribes to the data-path channels on `bus` except the camera's (frames are counted by
+  // the caller there: decoding every image again would cost more than the episode), and to
+  // the fusion's status (its integration time).
+  void Attach(bus::Bus* bus);
+  // One message from a log; returns false when it does not decode (it is skipped).
+  bool Feed(const std::string& channel, const void* data, int size);
+
+  bool has_mesh() const { return has_mesh_; }
+  // The record so far, with the timeline computed.
+  EpisodeRecord Finish() const;
+
+  void OnHandState(int64_t utime);
+  void OnFrame() { ++record_.frames_published; }
+  void OnPose(bool is_keyframe, float processing_ms);
+  void OnCloud(const aurora::point_cloud_t& cloud);
+  void OnPlan(const aurora::plan_record_t& plan);
+  void OnMesh(const aurora::mesh_t& mesh);
+  void OnEpisodeStop(double budget_s);
+  void OnFusionMs(double ms) { fusion_ms_.push_back(ms); }
+  void OnStatus(const aurora::service_status_t& status);
+
+ private:
+  EpisodeRecord record_;
+  bool has_mesh_ = false;
+  std::vector<std::pair<int64_t, std::vector<Eigen::Vector3f>>> clouds_;  // (utime, points)
+  std::vector<double> tracker_ms_, fusion_ms_;
+  int64_t last_hand_utime_ = -1;
+};
+
+// Thrown for a log that is missing, unreadable or corrupt.
+class LogError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Reads a whole lcm-logger log: every event in order. @throws LogError naming the file and,
+// for a corrupt log, the event and byte offset where reading stopped.
+struct LogEvent {
+  int64_t timestamp_us;
+  std::string channel;
+  std::vector<uint8_t> data;
+};
+std::vector<LogEvent> ReadLog(const std::string& path);
+
+// Checks the log can be read to its end without loading it. @throws LogError.
+void CheckLog(const std::string& path);
+
+// The episode recorded in a log. @throws LogError.
+EpisodeRecord RecordFromLog(const std::string& path);
+
+std::vector<Eigen::Vector3f> Points(const aurora::point_cloud_t& cloud);
+mesh::TriangleMesh Mesh(const aurora::mesh_t& mesh);
+
+}  // namespace aurora::eval

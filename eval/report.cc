@@ -1,0 +1,146 @@
+#include "eval/report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "aurora/hand_command_t.hpp"
+#include "common/mesh/mesh_io.h"
+
+namespace aurora::eval {
+namespace {
+
+std::string Json(const std::vector<FScore>& f) {
+  char b[128];
+  std::snprintf(b, sizeof(b), "{\"2mm\": %.4f, \"5mm\": %.4f, \"10mm\": %.4f}", f[0].f, f[1].f, f[2].f);
+  return b;
+}
+
+std::string Num(double v) {
+  if (!std::isfinite(v)) return "null";
+  char b[32];
+  std::snprintf(b, sizeof(b), "%.6g", v);
+  return b;
+}
+
+std::string Quote(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+const char* ActionName(int8_t a) {
+  switch (a) {
+    case aurora::hand_command_t::AXIS_NEG_X: return "-x";
+    case aurora::hand_command_t::AXIS_NEG_Y: return "-y";
+    case aurora::hand_command_t::AXIS_POS_Z: return "+z";
+    default: return "stop";
+  }
+}
+
+EpisodeScores Score(const EpisodeRecord& r) {
+  EpisodeScores s;
+  s.pcd = PointCloudFScores(Points(r.cloud), r.truth.mesh, 10000, 1);
+  s.mesh = MeshFScores(Mesh(r.mesh), r.truth.mesh, 10000, 2);
+  size_t plan = 0;
+  double q95 = std::numeric_limits<double>::quiet_NaN();
+  for (size_t k = 0; k < r.cloud_at_second.size(); ++k) {
+    s.f5_at_second.push_back(r.cloud_at_second[k].empty()
+                                 ? 0.0
+                                 : PointCloudFScores(r.cloud_at_second[k], r.truth.mesh, 4000, 3)[1].f);
+    while (plan < r.plans.size() && r.plan_t_s[plan] <= static_cast<double>(k) + 1e-9) {
+      if (r.plans[plan].num_directions > 0) q95 = r.plans[plan].u_q95;
+      ++plan;
+    }
+    s.q95_at_second.push_back(q95);
+  }
+  s.f_auc = FAuc(s.f5_at_second);
+  return s;
+}
+
+void WriteReport(const std::string& dir, const ReportInfo& info, const EpisodeRecord& r,
+                 const EpisodeScores& s) {
+  mesh::SaveMeshPly(dir + "/mesh.ply", Mesh(r.mesh));
+  mesh::TriangleMesh cloud_only;
+  cloud_only.vertices = Points(r.cloud);
+  mesh::SaveMeshPly(dir + "/fused.ply", cloud_only);
+
+  std::ostringstream timeline;
+  for (size_t k = 0; k < s.f5_at_second.size(); ++k) {
+    timeline << (k ? ",\n    " : "") << "{\"t_s\": " << k << ", \"f5_pcd\": " << Num(s.f5_at_second[k])
+             << ", \"q95\": " << Num(s.q95_at_second[k]) << "}";
+  }
+  std::ostringstream steps;
+  for (size_t i = 0; i < r.plans.size(); ++i) {
+    const auto& p = r.plans[i];
+    steps << (i ? ",\n    " : "") << "{\"t_s\": " << Num(r.plan_t_s[i]) << ", \"action\": \""
+          << ActionName(p.chosen_action) << "\", \"scores\": {";
+    for (int a = 0; a < p.num_actions; ++a) {
+      steps << (a ? ", " : "") << "\"" << ActionName(p.action[a]) << "\": " << Num(p.score[a]);
+    }
+    steps << "}, \"planning_ms\": " << Num(p.total_ms) << ", \"cloud_points\": " << p.cloud_points;
+    if (p.num_directions > 0) {
+      steps << ", \"q95\": " << Num(p.u_q95) << ", \"hits\": " << p.num_hits << ", \"misses\": " << p.num_misses
+            << ", \"interpolated\": " << p.num_interpolated;
+    }
+    steps << "}";
+  }
+  {
+    const std::string path = dir + "/report.json";
+    std::ofstream j(path);
+    j << "{\n  \"object\": " << Quote(info.object) << ",\n  \"planner\": " << Quote(info.planner)
+      << ",\n  \"seed\": " << info.seed << ",\n  \"budget_s\": " << Num(info.budget_s)
+      << ",\n  \"mode\": " << Quote(info.mode) << ",\n  \"pose_source\": " << Quote(info.pose_source)
+      << ",\n  \"pcd_fscore\": " << Json(s.pcd) << ",\n  \"mesh_fscore\": " << Json(s.mesh)
+      << ",\n  \"mesh_watertight\": " << (r.mesh.watertight ? "true" : "false")
+      << ",\n  \"f_auc\": " << Num(s.f_auc) << ",\n  \"timeline\": [\n    " << timeline.str()
+      << "\n  ],\n  \"plan_steps\": [\n    " << steps.str()
+      << "\n  ],\n  \"timings_ms\": {\"tracker_per_frame\": " << Num(r.tracker_ms_median)
+      << ", \"fusion_per_keyframe\": " << Num(r.fusion_ms_median) << ", \"meshing\": "
+      << Num(r.mesh.extraction_ms) << "},\n  \"frames\": {\"published\": " << r.frames_published
+      << ", \"tracked\": " << r.frames_tracked << ", \"keyframes\": " << r.keyframes
+      << ", \"dropped\": " << r.frames_missing << "},\n  \"fused_points\": " << r.cloud.num_points
+      << ",\n  \"log\": " << Quote(info.log) << ",\n  \"wall_s\": " << Num(r.wall_s) << "\n}\n";
+    if (!j) throw std::runtime_error(path + ": cannot write the report");
+  }
+  {
+    const std::string path = dir + "/report.md";
+    std::ofstream m(path);
+    m << "# Episode: " << info.object << ", planner " << info.planner << ", seed " << info.seed << ", "
+      << info.budget_s << " s, " << info.pose_source << " poses, " << info.mode << "\n\n"
+      << "| | F@2 | F@5 | F@10 |\n|---|---|---|---|\n";
+    char row[200];
+    std::snprintf(row, sizeof(row), "| PCD-PCD | %.3f | %.3f | %.3f |\n| Mesh-Mesh | %.3f | %.3f | %.3f |\n",
+                  s.pcd[0].f, s.pcd[1].f, s.pcd[2].f, s.mesh[0].f, s.mesh[1].f, s.mesh[2].f);
+    m << row << "\nMesh closed: " << (r.mesh.watertight ? "yes" : "no") << ". F-AUC (PCD F@5 over time): "
+      << Num(s.f_auc) << ". " << r.keyframes << " keyframes of " << r.frames_published << " frames ("
+      << r.frames_missing << " not tracked); " << r.cloud.num_points << " fused points; " << Num(r.wall_s)
+      << " s wall.\n\n## Plan steps\n\n| t (s) | action | -x | -y | +z | q95 of U | planning (ms) |\n"
+      << "|---|---|---|---|---|---|---|\n";
+    for (size_t i = 0; i < r.plans.size(); ++i) {
+      const auto& p = r.plans[i];
+      m << "| " << Num(r.plan_t_s[i]) << " | " << ActionName(p.chosen_action);
+      for (int a = 0; a < 3; ++a) m << " | " << (a < p.num_actions ? Num(p.score[a]) : "");
+      m << " | " << (p.num_directions > 0 ? Num(p.u_q95) : "-") << " | " << Num(p.total_ms) << " |\n";
+    }
+    m << "\n## PCD F@5 over time\n\n| t (s) |";
+    for (size_t k = 0; k < s.f5_at_second.size(); k += 3) m << " " << k << " |";
+    m << "\n|---|";
+    for (size_t k = 0; k < s.f5_at_second.size(); k += 3) m << "---|";
+    m << "\n| F@5 |";
+    for (size_t k = 0; k < s.f5_at_second.size(); k += 3) m << " " << Num(std::round(s.f5_at_second[k] * 1000) / 1000) << " |";
+    m << "\n\nFiles: `fused.ply` (the final fused cloud), `mesh.ply` (the mesh), `report.json`.\n";
+    if (!info.log.empty()) m << "Recorded log: `" << info.log << "`.\n";
+    if (!m) throw std::runtime_error(path + ": cannot write the report");
+  }
+}
+
+}  // namespace aurora::eval
