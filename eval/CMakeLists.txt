@@ -1,5 +1,11 @@
 # Evaluation: F-scores (nanoflann KD-trees) and the in-process episode runner.
 add_library(aurora_eval STATIC metrics.cc episode_runner.cc)
 target_link_libraries(aurora_eval PUBLIC aurora_mesh aurora_sim Eigen3::Eigen aurora_camera
-                      aurora_hand aurora_tracker aurora_fusion aurora_planner)
+                      aurora_hand aurora_tracker aurora_fusion aurora_planner aurora_figures)
 aurora_warnings(aurora_eval)
+
+# Report figures: line plots and mesh renders as PNG, drawn in software (no bus, no GPU).
+add_library(aurora_figures STATIC bitmap_font.cc canvas.cc)
+target_include_directories(aurora_figures PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(aurora_figures PUBLIC aurora_image aurora_mesh Eigen3::Eigen)
+aurora_warnings(aurora_figures)

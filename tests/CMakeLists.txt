@@ -8,7 +8,7 @@ list(FILTER AURORA_UNIT_TEST_SOURCES EXCLUDE REGEX "/integration/")
 add_executable(aurora_unit_tests ${AURORA_UNIT_TEST_SOURCES})
 target_link_libraries(aurora_unit_tests PRIVATE
   aurora_camera aurora_hand aurora_tracker aurora_fusion aurora_planner aurora_mesh aurora_sim
-  aurora_image aurora_eval
+  aurora_image aurora_eval aurora_figures
   GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(aurora_unit_tests PRIVATE
   AURORA_TEST_CONFIG_DIR="${AURORA_CONFIG_DIR}"
