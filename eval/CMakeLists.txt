@@ -5,7 +5,7 @@ target_link_libraries(aurora_eval PUBLIC aurora_mesh aurora_sim Eigen3::Eigen au
 aurora_warnings(aurora_eval)
 
 # Report figures: line plots and mesh renders as PNG, drawn in software (no bus, no GPU).
-add_library(aurora_figures STATIC bitmap_font.cc canvas.cc plot.cc)
+add_library(aurora_figures STATIC bitmap_font.cc canvas.cc plot.cc mesh_render.cc)
 target_include_directories(aurora_figures PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(aurora_figures PUBLIC aurora_image aurora_mesh Eigen3::Eigen)
 aurora_warnings(aurora_figures)
