@@ -17,3 +17,7 @@ add_executable(aurora-run run.cc)
 target_link_libraries(aurora-run PRIVATE aurora_eval)
 target_compile_definitions(aurora-run PRIVATE AURORA_CONFIG_DIR_FOR_TOOLS="${AURORA_CONFIG_DIR}")
 aurora_warnings(aurora-run)
+
+add_executable(aurora-render-report-figures render_report_figures.cc)
+target_link_libraries(aurora-render-report-figures PRIVATE aurora_figures)
+aurora_warnings(aurora-render-report-figures)
