@@ -26,7 +26,8 @@ namespace aurora::eval {
 // three faces of a box show. Orthographic, one scale for all tiles: the truth's bounding box
 // is centred in each tile and its widest projection over the views spans kMeshFill of one.
 // Shading: flat, two-sided Lambert plus ambient, a light above-left of the viewer; 2x2
-// supersampled. Deterministic; single-threaded; ~20 ms for 20k triangles at 3 x 320 px.
+// supersampled. Deterministic and single-threaded: about 45 ms of CPU for 20k triangles in
+// both rows at 3 x 320 px, and some 25 ms more to encode the PNG.
 constexpr int kMeshFigureHeaderPx = 24;
 constexpr int kMeshFigureLabelPx = 24;
 constexpr double kMeshFill = 0.9;
