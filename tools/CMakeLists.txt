@@ -25,3 +25,7 @@ foreach(tool run replay)
     AURORA_PROCMAN_DIR_FOR_TOOLS="${PROJECT_SOURCE_DIR}/procman")
   aurora_warnings(aurora-${tool})
 endforeach()
+
+add_executable(aurora-render-report-figures render_report_figures.cc)
+target_link_libraries(aurora-render-report-figures PRIVATE aurora_figures)
+aurora_warnings(aurora-render-report-figures)
