@@ -1,5 +1,6 @@
 #include "eval/report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -9,6 +10,8 @@
 
 #include "aurora/hand_command_t.hpp"
 #include "common/mesh/mesh_io.h"
+#include "eval/mesh_render.h"
+#include "eval/plot.h"
 
 namespace aurora::eval {
 namespace {
@@ -68,6 +71,29 @@ EpisodeScores Score(const EpisodeRecord& r) {
 
 void WriteReport(const std::string& dir, const ReportInfo& info, const EpisodeRecord& r,
                  const EpisodeScores& s) {
+  // Figures: F@5 and q95 of U over rig time with the replanning instants; the mesh beside
+  // the ground truth.
+  std::vector<double> t_s;
+  for (size_t k = 0; k < s.f5_at_second.size(); ++k) t_s.push_back(static_cast<double>(k));
+  std::vector<double> replans;  // the first plan is at 0 s: the start, not a replanning
+  for (double t : r.plan_t_s) {
+    if (t > 0) replans.push_back(t);
+  }
+  PlotSpec spec;
+  spec.title = "PCD F@5 over time (" + info.object + ", " + info.planner + ")";
+  spec.x_label = "rig time [s]";
+  spec.y_label = "F@5";
+  spec.x_range = AxisRange{0, std::max(1.0, info.budget_s)};
+  spec.y_range = AxisRange{0, 1};
+  spec.vlines = replans;
+  WriteLinePlotPng(dir + "/f5.png", spec, {{"PCD F@5", t_s, s.f5_at_second, kPlotBlue}});
+  bool have_q95 = false;
+  for (double q : s.q95_at_second) have_q95 |= std::isfinite(q);
+  spec.title = "q95 of U over time (" + info.planner + ")";
+  spec.y_label = "q95(U)";
+  spec.y_range.reset();
+  WriteLinePlotPng(dir + "/q95.png", spec, {{"q95(U)", t_s, s.q95_at_second, kPlotRed}});
+  WriteMeshComparisonPng(dir + "/mesh.png", Mesh(r.mesh), r.truth.mesh);
   mesh::SaveMeshPly(dir + "/mesh.ply", Mesh(r.mesh));
   mesh::TriangleMesh cloud_only;
   cloud_only.vertices = Points(r.cloud);
@@ -137,7 +163,14 @@ void WriteReport(const std::string& dir, const ReportInfo& info, const EpisodeRe
     for (size_t k = 0; k < s.f5_at_second.size(); k += 3) m << "---|";
     m << "\n| F@5 |";
     for (size_t k = 0; k < s.f5_at_second.size(); k += 3) m << " " << Num(std::round(s.f5_at_second[k] * 1000) / 1000) << " |";
-    m << "\n\nFiles: `fused.ply` (the final fused cloud), `mesh.ply` (the mesh), `report.json`.\n";
+    m << "\n\n![PCD F@5 over time, replanning instants dashed](f5.png)\n\n";
+    if (have_q95) {
+      m << "![q95 of U over time](q95.png)\n\n";
+    } else {
+      m << "q95 of U: none (the planner '" << info.planner << "' does not estimate U).\n\n";
+    }
+    m << "## Mesh (top) beside the ground truth (bottom)\n\n![mesh and ground truth](mesh.png)\n";
+    m << "\nFiles: `fused.ply` (the final fused cloud), `mesh.ply` (the mesh), `report.json`.\n";
     if (!info.log.empty()) m << "Recorded log: `" << info.log << "`.\n";
     if (!m) throw std::runtime_error(path + ": cannot write the report");
   }
