@@ -8,7 +8,13 @@
 // the run's own), launched from procman/sim.pmd by procman/aurora-launch with the episode's
 // lockstep configs, recorded by lcm-logger into DIR/run/session.lcmlog; the report is
 // computed from that log. --in-process: the same service classes on one memq:// bus in one
-// thread. Both write DIR/report.json, DIR/report.md, DIR/fused.ply, DIR/mesh.ply.
+// thread. Both write DIR/report.json, DIR/report.md, DIR/fused.ply, DIR/mesh.ply, and the
+// figures DIR/f5.png, DIR/q95.png, DIR/mesh.png.
+//
+//   aurora-run --from-log LOG --out DIR
+//
+// writes the same report for a recorded session (e.g. ./aurora demo's), with the object and
+// the planner from the configs recorded beside the log (LOG's folder/config).
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -24,7 +30,10 @@
 #include "common/bus/clock.h"
 #include "common/bus/event_loop.h"
 #include "common/config/config_loader.h"
+#include "common/proto/sim_scene.pb.h"
 #include "common/sim/sim_scene.h"
+#include "services/camera/proto/camera_options.pb.h"
+#include "services/planner/proto/planner_options.pb.h"
 #include "eval/episode_runner.h"
 #include "eval/report.h"
 #include "services/planner/strategy.h"
@@ -35,7 +44,8 @@ namespace {
 int Usage(const char* why) {
   std::fprintf(stderr,
                "aurora-run: %s\nusage: aurora-run --object NAME|PATH [--object-size-m S] "
-               "[--planner P] [--seed N] [--budget-s 30] [--true-poses] [--in-process] --out DIR\n",
+               "[--planner P] [--seed N] [--budget-s 30] [--true-poses] [--in-process] --out DIR\n"
+               "       aurora-run --from-log LOG --out DIR\n",
                why);
   return 2;
 }
@@ -88,13 +98,57 @@ aurora::eval::EpisodeRecord RunMultiProcess(const std::string& out,
   return r;
 }
 
+// The report of a recorded session.
+int ReportFromLog(const std::string& log, const std::string& out) {
+  using namespace aurora;
+  const std::string config_dir = log.substr(0, log.find_last_of('/') + 1) + "config";
+  eval::ReportInfo info;
+  eval::EpisodeRecord r;
+  try {
+    eval::CheckLog(log);
+    const auto camera = config::LoadConfig<config::CameraOptions>(config_dir + "/camera.pbtxt");
+    const auto planner = config::LoadConfig<config::PlannerOptions>(config_dir + "/planner.pbtxt");
+    if (!camera.has_sim()) {
+      throw config::ConfigError(config_dir + "/camera.pbtxt: not a simulated camera: no ground truth to score against");
+    }
+    const std::string scene_path = config::ResolveConfigPath(config_dir + "/camera.pbtxt", camera.sim().sim_scene_file());
+    const auto scene = config::LoadConfig<config::SimSceneOptions>(scene_path);
+    r = eval::RecordFromLog(log);
+    r.truth = sim::LoadSimScene(scene_path).object;
+    info.object = scene.object();
+    info.seed = scene.seed();
+    info.planner = planner.strategy();
+    info.budget_s = r.budget_s > 0 ? r.budget_s : planner.budget_s();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "aurora-run: %s\n", e.what());
+    return 2;
+  }
+  info.mode = "recorded session";
+  info.log = log;
+  if (!r.finished) {
+    std::fprintf(stderr, "aurora-run: %s: the episode did not end in this recording (no mesh); scoring the last cloud\n",
+                 log.c_str());
+  }
+  const eval::EpisodeScores s = eval::Score(r);
+  try {
+    eval::WriteReport(out, info, r, s);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "aurora-run: %s\n", e.what());
+    return 1;
+  }
+  std::printf("%s / %s (recorded): PCD F@2/5/10 %.3f/%.3f/%.3f, Mesh %.3f/%.3f/%.3f, closed %s, F-AUC %.3f -> %s/report.md\n",
+              info.object.c_str(), info.planner.c_str(), s.pcd[0].f, s.pcd[1].f, s.pcd[2].f, s.mesh[0].f,
+              s.mesh[1].f, s.mesh[2].f, r.mesh.watertight ? "yes" : "no", s.f_auc, out.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   aurora::bus::KeepLargeBuffersInHeap();
   aurora::eval::EpisodeSpec spec;
   spec.config_dir = AURORA_CONFIG_DIR_FOR_TOOLS;
-  std::string out;
+  std::string out, from_log;
   bool in_process = false;
   try {
     for (int i = 1; i < argc; ++i) {
@@ -111,6 +165,7 @@ int main(int argc, char** argv) {
       else if (a == "--true-poses") {}  // the only pose source built so far
       else if (a == "--in-process") in_process = true;
       else if (a == "--out") out = value();
+      else if (a == "--from-log") from_log = value();
       else throw std::invalid_argument("unknown argument '" + a + "'");
     }
   } catch (const std::exception& e) {
@@ -130,6 +185,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "aurora-run: cannot write to the out dir '%s'\n", out.c_str());
     return 2;
   }
+  if (!from_log.empty()) return ReportFromLog(from_log, out);
   if (!in_process && Exists(out + "/run")) {
     std::fprintf(stderr, "aurora-run: '%s/run' holds an earlier recorded run; choose another --out or remove it\n",
                  out.c_str());

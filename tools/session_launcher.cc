@@ -68,7 +68,7 @@ std::string ExecutableDir() {
 }
 
 std::string PrivateLcmUrl() {
-  return "udpm://239.255.76.67:" + std::to_string(20000 + getpid() % 20000) + "?ttl=0";
+  return "udpm://239.255.76.67:" + std::to_string(20000 + getpid() % 20000) + "?ttl=0&recv_buf_size=8388608";
 }
 
 }  // namespace aurora::tools
