@@ -81,6 +81,7 @@ void WriteEpisodeConfigs(const EpisodeSpec& spec, const std::string& dir, Episod
   planner.set_budget_s(spec.budget_s);
   planner.set_seed(spec.seed);
   planner.set_rig_calibration_file("rig_calibration.pbtxt");
+  planner.set_oracle_allowed(!multi);  // only the in-process runner can roll actions out
   Write(dir + "/planner.pbtxt", planner, "the shipped planner.pbtxt with the episode's strategy, budget, seed");
 }
 

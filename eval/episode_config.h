@@ -13,6 +13,9 @@ struct EpisodeSpec {
   double budget_s = 30;
   std::string config_dir;        // the shipped configs (lockstep pair, tracker, fusion, planner)
   std::string work_dir;          // where the episode's configs are written (work_dir/config)
+  // In-process only: roll out every action at every planning step (Corr., regret); the
+  // planner "oracle" implies it.
+  bool rollouts = false;
 };
 
 // Writes the configs of one lockstep episode into `dir` (created): camera.pbtxt and

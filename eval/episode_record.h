@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -19,6 +20,18 @@ class Bus;
 }
 
 namespace aurora::eval {
+
+// What each action would actually have gained at one planning step (issue 5: Corr.).
+struct StepRollout {
+  int step = 0;
+  double f5_before = 0, coverage_before = 0;  // the cloud at the planning instant
+  std::array<double, 3> f5_gain{};            // per planner::kActions entry, after one segment
+  std::array<double, 3> coverage_gain{};      // coverage = recall at 5 mm
+  std::array<float, 3> scores{};              // the planner's scores
+  int chosen = 0;                             // index into kActions
+  double corr = 0;                            // Pearson(scores, f5_gain); NaN when undefined
+  double regret = 0;                          // best f5 gain - the chosen action's
+};
 
 // What an episode produced, from its data-path messages alone (so a live run, a recorded log
 // and a replay give the same record for the same messages).
@@ -40,6 +53,7 @@ struct EpisodeRecord {
   int64_t frames_missing = 0;     // frames the tracker never answered
   double tracker_ms_median = 0, fusion_ms_median = 0;
   int64_t start_utime = -1;       // the first hand state (rig time)
+  std::vector<StepRollout> rollouts;  // in-process with rollouts only
 };
 
 // Builds an EpisodeRecord from messages in bus order.

@@ -1,10 +1,13 @@
 #include "eval/episode_runner.h"
 
+#include <memory>
+
 #include <lcm/lcm-cpp.hpp>
 
 #include "common/bus/clock.h"
 #include "common/bus/service_host.h"
 #include "common/sim/sim_scene.h"
+#include "eval/rollouts.h"
 #include "services/camera/camera_service.h"
 #include "services/fusion/fusion_service.h"
 #include "services/hand/hand_service.h"
@@ -32,12 +35,24 @@ EpisodeRecord RunInProcess(const EpisodeSpec& spec, double wall_limit_s) {
   ServiceHost<planner::PlannerService, config::PlannerOptions> plan(&lcm, &loop, "planner", dir + "/planner.pbtxt");
   ServiceHost<camera::CameraService, config::CameraOptions> camera(&lcm, &loop, "camera", dir + "/camera.pbtxt");
   ServiceHost<hand::HandService, config::HandOptions> hand(&lcm, &loop, "hand", dir + "/hand.pbtxt");
-  const bool finished = loop.RunUntil([&] { return recorder.has_mesh(); }, wall_limit_s);
+  std::unique_ptr<Rollouts> rollouts;
+  if (spec.rollouts || spec.planner == "oracle") {
+    rollouts = std::make_unique<Rollouts>(truth.mesh, spec.planner == "oracle", lcm.getFileno());
+    rollouts->Install(&plan.service);
+  }
+  const bool finished = loop.RunUntil(
+      [&] {
+        if (rollouts) rollouts->Poll();
+        return recorder.has_mesh();
+      },
+      wall_limit_s);
+  if (rollouts && rollouts->in_child()) rollouts->ChildGiveUp();  // never back into the caller
   for (int i = 0; i < camera.status.CounterValue("frames_published"); ++i) recorder.OnFrame();
   EpisodeRecord r = recorder.Finish();
   r.finished = finished;
   r.wall_s = bus::MonotonicSeconds() - t0;
   r.truth = truth;
+  if (rollouts) r.rollouts = rollouts->steps();
   return r;
 }
 

@@ -117,8 +117,26 @@ void WriteReport(const std::string& dir, const ReportInfo& info, const EpisodeRe
       steps << ", \"q95\": " << Num(p.u_q95) << ", \"hits\": " << p.num_hits << ", \"misses\": " << p.num_misses
             << ", \"interpolated\": " << p.num_interpolated;
     }
+    for (const StepRollout& ro : r.rollouts) {
+      if (ro.step != p.step) continue;
+      steps << ", \"actual_f5_gain\": {\"-x\": " << Num(ro.f5_gain[0]) << ", \"-y\": " << Num(ro.f5_gain[1])
+            << ", \"+z\": " << Num(ro.f5_gain[2]) << "}, \"actual_coverage_gain\": {\"-x\": "
+            << Num(ro.coverage_gain[0]) << ", \"-y\": " << Num(ro.coverage_gain[1]) << ", \"+z\": "
+            << Num(ro.coverage_gain[2]) << "}, \"corr\": " << Num(ro.corr) << ", \"regret\": " << Num(ro.regret);
+    }
     steps << "}";
   }
+  // Corr.: the mean over steps where it is defined (the scores or the gains not all equal).
+  double corr_sum = 0, regret_sum = 0;
+  int corr_n = 0;
+  for (const StepRollout& ro : r.rollouts) {
+    if (std::isfinite(ro.corr)) {
+      corr_sum += ro.corr;
+      ++corr_n;
+    }
+    regret_sum += ro.regret;
+  }
+  const double corr_mean = corr_n > 0 ? corr_sum / corr_n : std::numeric_limits<double>::quiet_NaN();
   {
     const std::string path = dir + "/report.json";
     std::ofstream j(path);
@@ -127,7 +145,10 @@ void WriteReport(const std::string& dir, const ReportInfo& info, const EpisodeRe
       << ",\n  \"mode\": " << Quote(info.mode) << ",\n  \"pose_source\": " << Quote(info.pose_source)
       << ",\n  \"pcd_fscore\": " << Json(s.pcd) << ",\n  \"mesh_fscore\": " << Json(s.mesh)
       << ",\n  \"mesh_watertight\": " << (r.mesh.watertight ? "true" : "false")
-      << ",\n  \"f_auc\": " << Num(s.f_auc) << ",\n  \"timeline\": [\n    " << timeline.str()
+      << ",\n  \"f_auc\": " << Num(s.f_auc) << ",\n  \"rollouts\": {\"steps\": " << r.rollouts.size()
+      << ", \"corr_mean\": " << Num(corr_mean) << ", \"corr_steps\": " << corr_n
+      << ", \"regret_f5_sum\": " << (r.rollouts.empty() ? "null" : Num(regret_sum))
+      << "},\n  \"timeline\": [\n    " << timeline.str()
       << "\n  ],\n  \"plan_steps\": [\n    " << steps.str()
       << "\n  ],\n  \"timings_ms\": {\"tracker_per_frame\": " << Num(r.tracker_ms_median)
       << ", \"fusion_per_keyframe\": " << Num(r.fusion_ms_median) << ", \"meshing\": "
@@ -156,6 +177,21 @@ void WriteReport(const std::string& dir, const ReportInfo& info, const EpisodeRe
       m << "| " << Num(r.plan_t_s[i]) << " | " << ActionName(p.chosen_action);
       for (int a = 0; a < 3; ++a) m << " | " << (a < p.num_actions ? Num(p.score[a]) : "");
       m << " | " << (p.num_directions > 0 ? Num(p.u_q95) : "-") << " | " << Num(p.total_ms) << " |\n";
+    }
+    if (!r.rollouts.empty()) {
+      m << "\n## Counterfactual rollouts (each action for one segment from the same state)\n\n"
+        << "| step | F@5 before | gain -x | gain -y | gain +z | chosen | corr(scores, gains) | regret |\n"
+        << "|---|---|---|---|---|---|---|---|\n";
+      for (const StepRollout& ro : r.rollouts) {
+        m << "| " << ro.step << " | " << Num(ro.f5_before) << " | " << Num(ro.f5_gain[0]) << " | "
+          << Num(ro.f5_gain[1]) << " | " << Num(ro.f5_gain[2]) << " | "
+          << ActionName(static_cast<int8_t>(ro.chosen == 0 ? aurora::hand_command_t::AXIS_NEG_X
+                                            : ro.chosen == 1 ? aurora::hand_command_t::AXIS_NEG_Y
+                                                             : aurora::hand_command_t::AXIS_POS_Z))
+          << " | " << (std::isfinite(ro.corr) ? Num(ro.corr) : "-") << " | " << Num(ro.regret) << " |\n";
+      }
+      m << "\nCorr. (mean over " << corr_n << " steps): " << Num(corr_mean) << "; regret (sum of F@5 gain lost "
+        << "against the best action): " << Num(regret_sum) << ".\n";
     }
     m << "\n## PCD F@5 over time\n\n| t (s) |";
     for (size_t k = 0; k < s.f5_at_second.size(); k += 3) m << " " << k << " |";

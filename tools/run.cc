@@ -44,7 +44,7 @@ namespace {
 int Usage(const char* why) {
   std::fprintf(stderr,
                "aurora-run: %s\nusage: aurora-run --object NAME|PATH [--object-size-m S] "
-               "[--planner P] [--seed N] [--budget-s 30] [--true-poses] [--in-process] --out DIR\n"
+               "[--planner P] [--seed N] [--budget-s 30] [--true-poses] [--in-process [--rollouts]] --out DIR\n"
                "       aurora-run --from-log LOG --out DIR\n",
                why);
   return 2;
@@ -164,6 +164,7 @@ int main(int argc, char** argv) {
       else if (a == "--budget-s") spec.budget_s = std::stod(value());
       else if (a == "--true-poses") {}  // the only pose source built so far
       else if (a == "--in-process") in_process = true;
+      else if (a == "--rollouts") spec.rollouts = true;
       else if (a == "--out") out = value();
       else if (a == "--from-log") from_log = value();
       else throw std::invalid_argument("unknown argument '" + a + "'");
@@ -186,6 +187,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (!from_log.empty()) return ReportFromLog(from_log, out);
+  if ((spec.rollouts || spec.planner == "oracle") && !in_process) {
+    return Usage("rollouts (--rollouts, --planner oracle) need --in-process: they fork the one-process episode");
+  }
   if (!in_process && Exists(out + "/run")) {
     std::fprintf(stderr, "aurora-run: '%s/run' holds an earlier recorded run; choose another --out or remove it\n",
                  out.c_str());

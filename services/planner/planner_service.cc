@@ -23,6 +23,11 @@ PlannerService::PlannerService(const config::PlannerOptions& options,
   } catch (const std::invalid_argument& e) {
     throw config::ConfigError(context.config_path + ": field 'strategy': " + e.what());
   }
+  if (options.strategy() == "oracle" && !options.oracle_allowed()) {
+    throw config::ConfigError(context.config_path +
+                              ": field 'strategy': the oracle needs the in-process runner's rollouts "
+                              "(aurora-run --in-process --planner oracle); it cannot run in a session");
+  }
   if (options.has_rig_calibration_file()) {
     input_.X_WC = config::LoadRig(config::ResolveConfigPath(context.config_path,
                                                             options.rig_calibration_file()))
@@ -110,6 +115,27 @@ void PlannerService::MaybePlan() {
   input_.step = step_;
   const Decision d = strategy_->Plan(input_);
   const auto planning_ms = static_cast<float>(1e3 * (bus::MonotonicSeconds() - t0));
+  if (on_decision_) {
+    // The hook may hold the decision back (the runner forks outside LCM's handler).
+    const std::optional<Decision> hooked = on_decision_(input_, d);
+    if (!hooked) {
+      held_planning_ms_ = planning_ms;
+      held_ = true;
+      return;
+    }
+    Commit(*hooked, planning_ms);
+    return;
+  }
+  Commit(d, planning_ms);
+}
+
+void PlannerService::Resolve(const Decision& d) {
+  if (!held_) return;
+  held_ = false;
+  Commit(d, held_planning_ms_);
+}
+
+void PlannerService::Commit(const Decision& d, float planning_ms) {
   const auto axis = static_cast<int8_t>(d.action);
 
   aurora::plan_record_t rec{};
@@ -157,6 +183,7 @@ void PlannerService::Command(int8_t axis, int64_t utime) {
 }
 
 void PlannerService::EndEpisode(int64_t utime) {
+  if (on_end_) on_end_(input_);
   Command(aurora::hand_command_t::AXIS_STOP, utime);
   aurora::episode_control_t stop{};
   stop.utime = utime;

@@ -1,6 +1,8 @@
 #pragma once
 
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "aurora/episode_control_t.hpp"
@@ -31,6 +33,19 @@ class PlannerService {
   PlannerService(const config::PlannerOptions& options, const bus::ServiceContext& context);
 
   int step() const { return step_; }
+
+  // For the in-process runner's counterfactual rollouts (and the oracle): called with every
+  // decision before it is commanded; it may replace it, or hold it back (nullopt) until
+  // Resolve() gives the decision to command; and at the episode's end with the input as it
+  // stands then.
+  using DecisionHook = std::function<std::optional<Decision>(const PlanningInput&, const Decision&)>;
+  using EndHook = std::function<void(const PlanningInput&)>;
+  void SetHooks(DecisionHook on_decision, EndHook on_end) {
+    on_decision_ = std::move(on_decision);
+    on_end_ = std::move(on_end);
+  }
+  // Commands a decision the hook held back (no-op when none is held).
+  void Resolve(const Decision& d);
   bool episode_active() const { return active_; }
 
  private:
@@ -41,6 +56,7 @@ class PlannerService {
 
   void StartEpisode(int64_t utime, double budget_s);
   void MaybePlan();
+  void Commit(const Decision& d, float planning_ms);  // plan record, command, next step
   void Command(int8_t axis, int64_t utime);
   void EndEpisode(int64_t utime);
 
@@ -62,6 +78,10 @@ class PlannerService {
   int64_t cloud_utime_ = -1;
   int32_t cloud_points_ = 0;
   PlanningInput input_;             // the latest cloud, pose and the rig, for the strategy
+  DecisionHook on_decision_;
+  EndHook on_end_;
+  bool held_ = false;
+  float held_planning_ms_ = 0;
 
   int64_t& commands_;
   int64_t& episodes_;

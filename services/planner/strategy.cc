@@ -14,13 +14,16 @@ Decision ScheduleStrategy::Plan(const PlanningInput& input) {
   return d;
 }
 
-std::vector<std::string> StrategyNames() { return {"x", "y", "z", "fixed"}; }
+std::vector<std::string> StrategyNames() { return {"x", "y", "z", "fixed", "oracle"}; }
 
 std::unique_ptr<Strategy> MakeStrategy(const std::string& name) {
   using sim::Axis;
   if (name == "x") return std::make_unique<ScheduleStrategy>(name, std::vector{Axis::kNegX});
   if (name == "y") return std::make_unique<ScheduleStrategy>(name, std::vector{Axis::kNegY});
   if (name == "z") return std::make_unique<ScheduleStrategy>(name, std::vector{Axis::kPosZ});
+  // The oracle's choice is made by the in-process runner's rollouts (eval/rollouts.h), which
+  // replace this placeholder's decision; the planner service refuses it anywhere else.
+  if (name == "oracle") return std::make_unique<ScheduleStrategy>(name, std::vector{Axis::kPosZ});
   if (name == "fixed") {
     return std::make_unique<ScheduleStrategy>(
         name, std::vector{Axis::kPosZ, Axis::kNegX, Axis::kNegY, Axis::kPosZ, Axis::kNegX});
