@@ -2,6 +2,10 @@
 
 #include <stdexcept>
 
+#include "services/planner/pb_nbv.h"
+#include "services/planner/random_strategy.h"
+#include "services/planner/volumetric_ig.h"
+
 namespace aurora::planner {
 
 ScheduleStrategy::ScheduleStrategy(std::string name, std::vector<sim::Axis> schedule)
@@ -14,7 +18,9 @@ Decision ScheduleStrategy::Plan(const PlanningInput& input) {
   return d;
 }
 
-std::vector<std::string> StrategyNames() { return {"x", "y", "z", "fixed"}; }
+std::vector<std::string> StrategyNames() {
+  return {"x", "y", "z", "fixed", "random", "volumetric-ig", "pb-nbv"};
+}
 
 std::unique_ptr<Strategy> MakeStrategy(const std::string& name) {
   using sim::Axis;
@@ -25,6 +31,9 @@ std::unique_ptr<Strategy> MakeStrategy(const std::string& name) {
     return std::make_unique<ScheduleStrategy>(
         name, std::vector{Axis::kPosZ, Axis::kNegX, Axis::kNegY, Axis::kPosZ, Axis::kNegX});
   }
+  if (name == "random") return std::make_unique<RandomStrategy>();
+  if (name == "volumetric-ig") return std::make_unique<VolumetricIgStrategy>();
+  if (name == "pb-nbv") return std::make_unique<PbNbvStrategy>();
   std::string known;
   for (const std::string& n : StrategyNames()) known += (known.empty() ? "" : ", ") + n;
   throw std::invalid_argument("unknown planner strategy '" + name + "' (built so far: " + known +

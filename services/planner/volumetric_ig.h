@@ -1,0 +1,49 @@
+#pragma once
+
+#include <string>
+
+#include "services/planner/occupancy_grid.h"
+#include "services/planner/strategy.h"
+
+namespace aurora::planner {
+
+struct VolumetricIgOptions {
+  OccupancyGridOptions grid;
+  int rays_per_side = 64;  // rays_per_side² rays per predicted view
+  // Views sampled along each segment (at k / views_per_segment of its rotation, the last at
+  // its end): the camera keeps imaging while the object turns, and with a half turn per
+  // segment the end views of two actions can coincide while their sweeps differ. 1 scores
+  // the end view alone.
+  int views_per_segment = 3;
+  // Rear-side weighting (Delmerico et al. 2018, "rear side entropy"): unknown cells met
+  // behind the first occupied cell count too, each scaled by this factor. 0: off (rays stop
+  // at the first occupied cell, the plain volumetric gain).
+  double rear_side_weight = 0;
+};
+
+// Volumetric information gain on an occupancy grid (Isler et al. ICRA 2016; Delmerico et
+// al. AURO 2018), adapted to a fixed camera and an object turned in the hand.
+//
+// Map: OccupancyGrid over P_t in O (occupied where points fall, free along each point's line
+// of sight to the camera that saw it, unknown elsewhere).
+// Candidates: for each action, the camera centre in O while the segment runs
+// (PredictedCameraPoses_O: the object turns about the W axis, so in O the camera orbits by
+// the inverse rotation).
+// Gain: from each predicted centre, rays_per_side² rays over the grid (VirtualView); along
+// each ray the entropy (CellEntropyBits: 1 bit per unknown cell) of the cells met before
+// the first occupied one. A cell counts once per action however many of its views or rays
+// meet it (the union of what the segment observes), so the score is the number of unknown
+// cells the action would observe, in bits. The action with the largest gain is chosen; the
+// scores are the gains. Without a cloud (the first step): +z, all scores 0.
+class VolumetricIgStrategy : public Strategy {
+ public:
+  explicit VolumetricIgStrategy(const VolumetricIgOptions& options = {});
+  const std::string& name() const override { return name_; }
+  Decision Plan(const PlanningInput& input) override;
+
+ private:
+  const VolumetricIgOptions options_;
+  std::string name_ = "volumetric-ig";
+};
+
+}  // namespace aurora::planner
