@@ -61,7 +61,8 @@ std::vector<Eigen::Vector3d> PastCameras_O(const std::vector<Eigen::Vector3f>& p
 
 OccupancyGrid::OccupancyGrid(const std::vector<Eigen::Vector3f>& points_O,
                              const std::vector<Eigen::Vector3f>& view_dirs_O,
-                             const Eigen::Vector3d& camera_O, const OccupancyGridOptions& options)
+                             const Eigen::Vector3d& camera_O, const OccupancyGridOptions& options,
+                             const std::vector<Eigen::Vector3d>& recorded_cameras_O)
     : n_(std::max(2, options.cells_per_side)) {
   assert(!points_O.empty());
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
@@ -102,10 +103,18 @@ OccupancyGrid::OccupancyGrid(const std::vector<Eigen::Vector3f>& points_O,
       carving_cameras_O_.push_back(c);
     }
   }
-  for (const Eigen::Vector3d& c : carving_cameras_O_) CarveFrom(c);
+  carving_cameras_O_.insert(carving_cameras_O_.end(), recorded_cameras_O.begin(),
+                            recorded_cameras_O.end());
+  std::vector<int> occupied, unknown;
+  for (int index = 0; index < static_cast<int>(cells_.size()); ++index) {
+    if (at(index) == Cell::kOccupied) occupied.push_back(index);
+    if (at(index) == Cell::kUnknown) unknown.push_back(index);
+  }
+  for (const Eigen::Vector3d& c : carving_cameras_O_) CarveFrom(c, occupied, &unknown);
 }
 
-void OccupancyGrid::CarveFrom(const Eigen::Vector3d& camera_O) {
+void OccupancyGrid::CarveFrom(const Eigen::Vector3d& camera_O, const std::vector<int>& occupied,
+                              std::vector<int>* unknown) {
   const double half_diagonal_m = 0.5 * std::sqrt(3.0) * h_;
   const VirtualView view(camera_O, centre_O(), bounding_radius_m(), Eigen::Vector3d::UnitZ());
   // About one pixel per cell at the grid's distance.
@@ -115,7 +124,8 @@ void OccupancyGrid::CarveFrom(const Eigen::Vector3d& camera_O) {
   const double c_px = 0.5 * size_px;
   std::vector<float> z_buffer(static_cast<size_t>(size_px) * size_px,
                               std::numeric_limits<float>::infinity());
-  const auto project = [&](const Eigen::Vector3i& c, double* z, int* u, int* v) {
+  const auto project = [&](int index, double* z, int* u, int* v) {
+    const Eigen::Vector3i c(index % n_, (index / n_) % n_, index / (n_ * n_));
     const Eigen::Vector3d x = view.R_VO * (CellCentre_O(c) - camera_O);
     if (x.z() <= half_diagonal_m) return false;
     *z = x.z();
@@ -125,37 +135,32 @@ void OccupancyGrid::CarveFrom(const Eigen::Vector3d& camera_O) {
   };
   // The occupied cells, each splatted over its footprint (a square of its half diagonal) at
   // its nearest depth: conservative, the silhouette grows rather than shrinks.
-  std::vector<int> unknown;
-  for (int z = 0; z < n_; ++z) {
-    for (int y = 0; y < n_; ++y) {
-      for (int x = 0; x < n_; ++x) {
-        const Eigen::Vector3i c(x, y, z);
-        const Cell cell = at(c);
-        if (cell == Cell::kUnknown) unknown.push_back(Index(c));
-        if (cell != Cell::kOccupied) continue;
-        double depth = 0;
-        int u = 0, v = 0;
-        if (!project(c, &depth, &u, &v)) continue;
-        const int r = static_cast<int>(std::ceil(half_diagonal_m * f_px / depth));
-        const auto near = static_cast<float>(depth - half_diagonal_m);
-        for (int pv = std::max(0, v - r); pv <= std::min(size_px - 1, v + r); ++pv) {
-          for (int pu = std::max(0, u - r); pu <= std::min(size_px - 1, u + r); ++pu) {
-            float& zb = z_buffer[static_cast<size_t>(pv * size_px + pu)];
-            zb = std::min(zb, near);
-          }
-        }
+  for (int index : occupied) {
+    double depth = 0;
+    int u = 0, v = 0;
+    if (!project(index, &depth, &u, &v)) continue;
+    const int r = static_cast<int>(std::ceil(half_diagonal_m * f_px / depth));
+    const auto near = static_cast<float>(depth - half_diagonal_m);
+    for (int pv = std::max(0, v - r); pv <= std::min(size_px - 1, v + r); ++pv) {
+      for (int pu = std::max(0, u - r); pu <= std::min(size_px - 1, u + r); ++pu) {
+        float& zb = z_buffer[static_cast<size_t>(pv * size_px + pu)];
+        zb = std::min(zb, near);
       }
     }
   }
-  for (int index : unknown) {
-    const Eigen::Vector3i c(index % n_, (index / n_) % n_, index / (n_ * n_));
+  // Unknown cells in front of the z-buffer become free and leave the list.
+  size_t kept = 0;
+  for (int index : *unknown) {
     double depth = 0;
     int u = 0, v = 0;
-    if (!project(c, &depth, &u, &v)) continue;
-    if (depth + half_diagonal_m < z_buffer[static_cast<size_t>(v * size_px + u)]) {
+    if (project(index, &depth, &u, &v) &&
+        depth + half_diagonal_m < z_buffer[static_cast<size_t>(v * size_px + u)]) {
       cells_[static_cast<size_t>(index)] = Cell::kFree;
+    } else {
+      (*unknown)[kept++] = index;
     }
   }
+  unknown->resize(kept);
 }
 
 Eigen::Vector3i OccupancyGrid::CellOf(const Eigen::Vector3d& p_O) const {

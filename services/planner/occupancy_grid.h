@@ -39,8 +39,9 @@ struct OccupancyGridOptions {
 //    centres are recovered from the view directions: the object turns about O's origin with
 //    the camera fixed in W, so every past centre lies at the current camera's distance from
 //    the origin, where a point's line of sight meets that sphere. The centres are binned by
-//    direction; from each kept centre (and the camera now), a cell in front of every
-//    occupied cell along its pixel (a z-buffer of the occupied cells) is free.
+//    direction; from each kept centre, the camera now and the centres a strategy recorded
+//    over the episode (CameraTrack), a cell in front of every occupied cell along its pixel
+//    (a z-buffer of the occupied cells) is free.
 // Limits: a view direction is the mean over a point's observations, so a recovered centre
 // can lie between the true ones; and a finger that hid the object from a camera is not in
 // the cloud, so what it hid is carved as free (the hand-occlusion case Ray-GPIS handles).
@@ -50,10 +51,13 @@ class OccupancyGrid {
 
   // Lines of sight run from each point along its view_dirs_O entry (unit, towards the camera)
   // to the grid's edge; where `view_dirs_O` is empty (or its size differs from the cloud's)
-  // they run towards `camera_O`, the camera now. @pre !points_O.empty()
+  // they run towards `camera_O`, the camera now. `recorded_cameras_O`: camera centres known
+  // to have seen the cloud (CameraTrack), which carve beside the recovered ones.
+  // @pre !points_O.empty()
   OccupancyGrid(const std::vector<Eigen::Vector3f>& points_O,
                 const std::vector<Eigen::Vector3f>& view_dirs_O, const Eigen::Vector3d& camera_O,
-                const OccupancyGridOptions& options);
+                const OccupancyGridOptions& options,
+                const std::vector<Eigen::Vector3d>& recorded_cameras_O = {});
 
   int n() const { return n_; }
   double cell_size_m() const { return h_; }
@@ -72,7 +76,7 @@ class OccupancyGrid {
   Cell at(const Eigen::Vector3i& c) const { return cells_[static_cast<size_t>(Index(c))]; }
   Cell at(int index) const { return cells_[static_cast<size_t>(index)]; }
   int Count(Cell state) const;
-  // The centres that carved (pass 2), the camera now first.
+  // The centres that carved (pass 2): the camera now, the recovered ones, the recorded ones.
   const std::vector<Eigen::Vector3d>& carving_cameras_O() const { return carving_cameras_O_; }
 
   // Visits, in order, the linear index of every cell the ray p_O + t d_O (t >= 0) crosses
@@ -88,7 +92,10 @@ class OccupancyGrid {
   std::vector<Cell> cells_;
   std::vector<Eigen::Vector3d> carving_cameras_O_;
 
-  void CarveFrom(const Eigen::Vector3d& camera_O);
+  // Frees the `unknown` cells in front of the `occupied` ones seen from `camera_O` and drops
+  // them from `unknown`.
+  void CarveFrom(const Eigen::Vector3d& camera_O, const std::vector<int>& occupied,
+                 std::vector<int>* unknown);
 };
 
 template <typename Visit>

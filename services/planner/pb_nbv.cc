@@ -141,10 +141,14 @@ PbNbvStrategy::PbNbvStrategy(const PbNbvOptions& options) : options_(options) {}
 
 Decision PbNbvStrategy::Plan(const PlanningInput& input) {
   Decision d;
-  if (input.points_O.empty()) return d;  // +z, scores 0
+  track_.Observe(input);
+  if (input.points_O.empty()) {  // +z, scores 0
+    track_.Chose(input, d.action);
+    return d;
+  }
   const auto t0 = std::chrono::steady_clock::now();
   const OccupancyGrid grid(input.points_O, input.view_dirs_O, CurrentCamera_O(input).translation(),
-                           options_.grid);
+                           options_.grid, track_.centres_O());
   const std::vector<Ellipsoid> ellipsoids = ClusterCells(grid, std::max(1, options_.cluster_cells));
   const auto t_map = std::chrono::steady_clock::now();
   d.gp_update_ms = static_cast<float>(Ms(t0));  // the map update (grid and clusters, here)
@@ -168,6 +172,7 @@ Decision PbNbvStrategy::Plan(const PlanningInput& input) {
   const auto best =
       static_cast<size_t>(std::max_element(d.scores.begin(), d.scores.end()) - d.scores.begin());
   d.action = kActions[best];
+  track_.Chose(input, d.action);
   d.nbv_dir_O = nbv_dirs_O[best];
   d.nbv_dir_W = input.X_WO.linear() * d.nbv_dir_O;
   d.scoring_ms = static_cast<float>(Ms(t_map));

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "services/planner/occupancy_grid.h"
+#include "services/planner/predicted_views.h"
 #include "services/planner/strategy.h"
 
 namespace aurora::planner {
@@ -47,6 +48,7 @@ class PbNbvStrategy : public Strategy {
 
  private:
   const PbNbvOptions options_;
+  CameraTrack track_;  // the cameras that saw the cloud this episode (space carving)
   std::string name_ = "pb-nbv";
 };
 

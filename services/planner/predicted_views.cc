@@ -45,6 +45,32 @@ Eigen::Vector3d VirtualView::Ray_O(double u, double v) const {
   return R_VO.transpose() * Eigen::Vector3d(u * tan_half_fov, v * tan_half_fov, 1.0).normalized();
 }
 
+CameraTrack::CameraTrack(int views_per_segment)
+    : views_per_segment_(std::max(1, views_per_segment)) {}
+
+void CameraTrack::Observe(const PlanningInput& input) {
+  if (input.step == 0) {
+    centres_O_.clear();
+    pending_ = false;
+  }
+  if (pending_) {
+    const std::vector<Eigen::Isometry3d> sweep =
+        PredictedCameraPoses_O(pending_input_, pending_action_, views_per_segment_);
+    // The end is the camera now, known exactly: recorded below.
+    for (size_t k = 0; k + 1 < sweep.size(); ++k) centres_O_.push_back(sweep[k].translation());
+    pending_ = false;
+  }
+  centres_O_.push_back(CurrentCamera_O(input).translation());
+}
+
+void CameraTrack::Chose(const PlanningInput& input, sim::Axis action) {
+  pending_ = action != sim::Axis::kStop;
+  pending_input_.X_WO = input.X_WO;
+  pending_input_.X_WC = input.X_WC;
+  pending_input_.segment_rotation_rad = input.segment_rotation_rad;
+  pending_action_ = action;
+}
+
 Eigen::Isometry3d CurrentCamera_O(const PlanningInput& input) {
   return input.X_WO.inverse() * input.X_WC;
 }

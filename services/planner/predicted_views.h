@@ -39,6 +39,32 @@ struct VirtualView {
   double tan_half_fov = 1;
 };
 
+// The camera centres in O over an episode, as a strategy sees them at its planning steps: the
+// camera at each step (exact: X_WO is known then) and the views predicted along each segment
+// executed between two steps (the commanded axis at the nominal rate: slip and wobble make
+// them approximate). These are the cameras that saw the cloud, for space carving.
+class CameraTrack {
+ public:
+  // `views_per_segment`: centres recorded along a segment, its end (the next step's camera)
+  // included.
+  explicit CameraTrack(int views_per_segment = 6);
+
+  // At a planning step, before planning: step 0 starts afresh; otherwise the segment chosen
+  // at the previous step is recorded, then the camera now.
+  void Observe(const PlanningInput& input);
+  // The action chosen at this step (its segment is recorded at the next Observe).
+  void Chose(const PlanningInput& input, sim::Axis action);
+
+  const std::vector<Eigen::Vector3d>& centres_O() const { return centres_O_; }
+
+ private:
+  int views_per_segment_;
+  std::vector<Eigen::Vector3d> centres_O_;
+  bool pending_ = false;
+  PlanningInput pending_input_;  // X_WO, X_WC and the rotation at the pending segment's start
+  sim::Axis pending_action_ = sim::Axis::kStop;
+};
+
 // The camera now, in O.
 Eigen::Isometry3d CurrentCamera_O(const PlanningInput& input);
 

@@ -20,10 +20,14 @@ VolumetricIgStrategy::VolumetricIgStrategy(const VolumetricIgOptions& options)
 
 Decision VolumetricIgStrategy::Plan(const PlanningInput& input) {
   Decision d;
-  if (input.points_O.empty()) return d;  // +z, scores 0
+  track_.Observe(input);
+  if (input.points_O.empty()) {  // +z, scores 0
+    track_.Chose(input, d.action);
+    return d;
+  }
   const auto t0 = std::chrono::steady_clock::now();
   const OccupancyGrid grid(input.points_O, input.view_dirs_O, CurrentCamera_O(input).translation(),
-                           options_.grid);
+                           options_.grid, track_.centres_O());
   const auto t_grid = std::chrono::steady_clock::now();
   d.gp_update_ms = static_cast<float>(Ms(t0));  // the map update (the grid, here)
 
@@ -67,6 +71,7 @@ Decision VolumetricIgStrategy::Plan(const PlanningInput& input) {
   const auto best =
       static_cast<size_t>(std::max_element(d.scores.begin(), d.scores.end()) - d.scores.begin());
   d.action = kActions[best];
+  track_.Chose(input, d.action);
   // The view direction the chosen action ends at, from the object's centre (O), and the
   // direction that is in the hand frame now (the side that will face the camera).
   d.nbv_dir_O = nbv_dirs_O[best];

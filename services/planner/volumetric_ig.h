@@ -3,6 +3,7 @@
 #include <string>
 
 #include "services/planner/occupancy_grid.h"
+#include "services/planner/predicted_views.h"
 #include "services/planner/strategy.h"
 
 namespace aurora::planner {
@@ -43,6 +44,7 @@ class VolumetricIgStrategy : public Strategy {
 
  private:
   const VolumetricIgOptions options_;
+  CameraTrack track_;  // the cameras that saw the cloud this episode (space carving)
   std::string name_ = "volumetric-ig";
 };
 

@@ -116,7 +116,31 @@ TEST_F(BaselineStrategiesTest, PredictedCameraOrbitsTheObjectTheOtherWay) {
                   .isApprox(Eigen::Vector3d(p_WC.y(), -p_WC.x(), p_WC.z()), 1e-9));
 }
 
-TEST_F(BaselineStrategiesTest, GridMarksPointsOccupiedWhatTheCameraSawThroughFreeAndTheBackUnknown) {
+TEST_F(BaselineStrategiesTest, CameraTrackRecordsEachStepAndTheSegmentBetween) {
+  CameraTrack track(4);
+  input_.step = 0;
+  track.Observe(input_);
+  track.Chose(input_, sim::Axis::kPosZ);
+  ASSERT_EQ(track.centres_O().size(), 1u);
+  // The half turn about +z happened: the object is turned, the camera now behind it in O.
+  input_.step = 1;
+  input_.X_WO.linear() = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ()).matrix();
+  track.Observe(input_);
+  const std::vector<Eigen::Vector3d>& c = track.centres_O();
+  ASSERT_EQ(c.size(), 5u);  // the start, 3 views along the segment, the camera now
+  const Eigen::Vector3d p_WC = input_.X_WC.translation();
+  // A quarter of the way round (the object at +90 deg about z, the camera at -90 deg in O).
+  EXPECT_TRUE(c[2].isApprox(Eigen::Vector3d(p_WC.y(), -p_WC.x(), p_WC.z()), 1e-9));
+  EXPECT_TRUE(c[4].isApprox(CurrentCamera_O(input_).translation(), 1e-12));
+  EXPECT_TRUE(c[4].isApprox(Eigen::Vector3d(-p_WC.x(), -p_WC.y(), p_WC.z()), 1e-9));
+  for (const Eigen::Vector3d& x : c) EXPECT_NEAR(x.norm(), p_WC.norm(), 1e-9);
+  input_.step = 0;  // a new episode
+  track.Observe(input_);
+  EXPECT_EQ(track.centres_O().size(), 1u);
+}
+
+TEST_F(BaselineStrategiesTest,
+       GridMarksPointsOccupiedWhatTheCameraSawThroughFreeAndTheBackUnknown) {
   HalfObservedSphere();
   const OccupancyGrid grid(input_.points_O, input_.view_dirs_O,
                            CurrentCamera_O(input_).translation(), OccupancyGridOptions{});
