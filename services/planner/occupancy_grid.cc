@@ -134,13 +134,15 @@ void OccupancyGrid::CarveFrom(const Eigen::Vector3d& camera_O, const std::vector
     return *u >= 0 && *u < size_px && *v >= 0 && *v < size_px;
   };
   // The occupied cells, each splatted over its footprint (a square of its half diagonal) at
-  // its nearest depth: conservative, the silhouette grows rather than shrinks.
+  // the depth of its front: the silhouette grows rather than shrinks (conservative), while a
+  // cell one in front of the surface is carved (a shell of unknown cells around the object
+  // would otherwise stay, seen by every view).
   for (int index : occupied) {
     double depth = 0;
     int u = 0, v = 0;
     if (!project(index, &depth, &u, &v)) continue;
     const int r = static_cast<int>(std::ceil(half_diagonal_m * f_px / depth));
-    const auto near = static_cast<float>(depth - half_diagonal_m);
+    const auto near = static_cast<float>(depth - 0.5 * h_);
     for (int pv = std::max(0, v - r); pv <= std::min(size_px - 1, v + r); ++pv) {
       for (int pu = std::max(0, u - r); pu <= std::min(size_px - 1, u + r); ++pu) {
         float& zb = z_buffer[static_cast<size_t>(pv * size_px + pu)];
@@ -148,13 +150,13 @@ void OccupancyGrid::CarveFrom(const Eigen::Vector3d& camera_O, const std::vector
       }
     }
   }
-  // Unknown cells in front of the z-buffer become free and leave the list.
+  // Unknown cells whose centre lies in front of the z-buffer become free and leave the list.
   size_t kept = 0;
   for (int index : *unknown) {
     double depth = 0;
     int u = 0, v = 0;
     if (project(index, &depth, &u, &v) &&
-        depth + half_diagonal_m < z_buffer[static_cast<size_t>(v * size_px + u)]) {
+        depth < z_buffer[static_cast<size_t>(v * size_px + u)]) {
       cells_[static_cast<size_t>(index)] = Cell::kFree;
     } else {
       (*unknown)[kept++] = index;
