@@ -62,6 +62,7 @@ EpisodeRecord RunInProcess(const EpisodeSpec& spec, double wall_limit_s) {
   auto planner_options = config::LoadConfig<config::PlannerOptions>(dir + "/planner.pbtxt");
   planner_options.set_strategy(spec.planner);
   planner_options.set_budget_s(spec.budget_s);
+  planner_options.set_seed(spec.seed);  // the randomised strategies follow the episode seed
   const std::string in_dir = dir + "/episode.pbtxt";  // resolves the configs' relative paths
 
   const double t0 = bus::MonotonicSeconds();
