@@ -20,8 +20,9 @@ struct PbNbvOptions {
 // Projection-based NBV (PB-NBV, Jia et al., RA-L 2025), adapted to a fixed camera and an
 // object turned in the hand.
 //
-// Map: the OccupancyGrid of volumetric-ig. Frontier cells: unknown cells 6-adjacent to a
-// free cell (the boundary between explored space and what no camera has seen through).
+// Map: the OccupancyGrid of volumetric-ig (with its CameraTrack). Frontier cells: unknown
+// cells 6-adjacent to a free cell (the boundary between explored space and what no camera
+// has seen through).
 // Clusters: frontier and occupied cells are clustered separately; each cluster is an
 // ellipsoid (mean and covariance of its cells' centres, each cell a uniform cube).
 // Adaptation 1: where PB-NBV fits a Gaussian mixture per class, the clusters here are the
@@ -39,7 +40,7 @@ struct PbNbvOptions {
 // of a segment counts with its largest area among them (the segment observes the union, as
 // in volumetric-ig). Units: pixels of the virtual image.
 // The action with the largest score is chosen; without a cloud (the first step): +z, all
-// scores 0.
+// scores 0. Diagnostics as volumetric-ig (gp_update_ms: grid and clusters).
 class PbNbvStrategy : public Strategy {
  public:
   explicit PbNbvStrategy(const PbNbvOptions& options = {});
