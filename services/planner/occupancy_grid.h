@@ -1,12 +1,13 @@
 #pragma once
 
-#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <utility>
 #include <vector>
+
+#include <Eigen/Core>
 
 namespace aurora::planner {
 

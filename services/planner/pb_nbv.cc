@@ -1,20 +1,16 @@
 #include "services/planner/pb_nbv.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <vector>
 
+#include "common/bus/clock.h"
 #include "services/planner/predicted_views.h"
 
 namespace aurora::planner {
 namespace {
 
 using Cell = OccupancyGrid::Cell;
-
-double Ms(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 struct Ellipsoid {
   Eigen::Vector3d mean_O = Eigen::Vector3d::Zero();
@@ -146,12 +142,12 @@ Decision PbNbvStrategy::Plan(const PlanningInput& input) {
     track_.Chose(input, d.action);
     return d;
   }
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = bus::MonotonicSeconds();
   const OccupancyGrid grid(input.points_O, input.view_dirs_O, CurrentCamera_O(input).translation(),
                            options_.grid, track_.centres_O());
   const std::vector<Ellipsoid> ellipsoids = ClusterCells(grid, std::max(1, options_.cluster_cells));
-  const auto t_map = std::chrono::steady_clock::now();
-  d.gp_update_ms = static_cast<float>(Ms(t0));  // the map update (grid and clusters, here)
+  const double t_map = bus::MonotonicSeconds();
+  d.gp_update_ms = static_cast<float>(1e3 * (t_map - t0));  // the map update (grid and clusters)
 
   const int image_px = std::max(1, options_.image_px);
   std::vector<Eigen::Vector3d> nbv_dirs_O(kActions.size(), Eigen::Vector3d::Zero());
@@ -175,7 +171,7 @@ Decision PbNbvStrategy::Plan(const PlanningInput& input) {
   track_.Chose(input, d.action);
   d.nbv_dir_O = nbv_dirs_O[best];
   d.nbv_dir_W = input.X_WO.linear() * d.nbv_dir_O;
-  d.scoring_ms = static_cast<float>(Ms(t_map));
+  d.scoring_ms = static_cast<float>(1e3 * (bus::MonotonicSeconds() - t_map));
   return d;
 }
 

@@ -1,19 +1,12 @@
 #include "services/planner/volumetric_ig.h"
 
 #include <algorithm>
-#include <chrono>
 #include <vector>
 
+#include "common/bus/clock.h"
 #include "services/planner/predicted_views.h"
 
 namespace aurora::planner {
-namespace {
-
-double Ms(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
-}  // namespace
 
 VolumetricIgStrategy::VolumetricIgStrategy(const VolumetricIgOptions& options)
     : options_(options) {}
@@ -25,11 +18,11 @@ Decision VolumetricIgStrategy::Plan(const PlanningInput& input) {
     track_.Chose(input, d.action);
     return d;
   }
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = bus::MonotonicSeconds();
   const OccupancyGrid grid(input.points_O, input.view_dirs_O, CurrentCamera_O(input).translation(),
                            options_.grid, track_.centres_O());
-  const auto t_grid = std::chrono::steady_clock::now();
-  d.gp_update_ms = static_cast<float>(Ms(t0));  // the map update (the grid, here)
+  const double t_grid = bus::MonotonicSeconds();
+  d.gp_update_ms = static_cast<float>(1e3 * (t_grid - t0));  // the map update (the grid, here)
 
   const int m = std::max(1, options_.rays_per_side);
   const auto rear_weight = static_cast<float>(options_.rear_side_weight);
@@ -77,7 +70,7 @@ Decision VolumetricIgStrategy::Plan(const PlanningInput& input) {
   d.nbv_dir_O = nbv_dirs_O[best];
   d.nbv_dir_W = input.X_WO.linear() * d.nbv_dir_O;
   d.num_directions = m * m;
-  d.scoring_ms = static_cast<float>(Ms(t_grid));
+  d.scoring_ms = static_cast<float>(1e3 * (bus::MonotonicSeconds() - t_grid));
   return d;
 }
 

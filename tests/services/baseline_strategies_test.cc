@@ -1,12 +1,12 @@
 // The baseline strategies: random, volumetric-ig, pb-nbv (and the views they predict).
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <cmath>
 #include <memory>
 #include <set>
 #include <string>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "common/config/rig_calibration.h"
 #include "services/planner/occupancy_grid.h"
