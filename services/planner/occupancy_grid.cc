@@ -96,15 +96,22 @@ OccupancyGrid::OccupancyGrid(const std::vector<Eigen::Vector3f>& points_O,
     if (Contains(c)) cells_[static_cast<size_t>(Index(c))] = Cell::kOccupied;
   }
 
-  carving_cameras_O_.push_back(camera_O);
+  // Centres within a cell of one already kept would carve nothing new (the track holds the
+  // camera now too).
+  const auto add_camera = [&](const Eigen::Vector3d& c) {
+    for (const Eigen::Vector3d& kept : carving_cameras_O_) {
+      if ((kept - c).norm() < h_) return;
+    }
+    carving_cameras_O_.push_back(c);
+  };
+  add_camera(camera_O);
   if (have_dirs) {
     for (const Eigen::Vector3d& c :
          PastCameras_O(points_O, view_dirs_O, camera_O.norm(), options)) {
-      carving_cameras_O_.push_back(c);
+      add_camera(c);
     }
   }
-  carving_cameras_O_.insert(carving_cameras_O_.end(), recorded_cameras_O.begin(),
-                            recorded_cameras_O.end());
+  for (const Eigen::Vector3d& c : recorded_cameras_O) add_camera(c);
   std::vector<int> occupied, unknown;
   for (int index = 0; index < static_cast<int>(cells_.size()); ++index) {
     if (at(index) == Cell::kOccupied) occupied.push_back(index);
@@ -155,8 +162,7 @@ void OccupancyGrid::CarveFrom(const Eigen::Vector3d& camera_O, const std::vector
   for (int index : *unknown) {
     double depth = 0;
     int u = 0, v = 0;
-    if (project(index, &depth, &u, &v) &&
-        depth < z_buffer[static_cast<size_t>(v * size_px + u)]) {
+    if (project(index, &depth, &u, &v) && depth < z_buffer[static_cast<size_t>(v * size_px + u)]) {
       cells_[static_cast<size_t>(index)] = Cell::kFree;
     } else {
       (*unknown)[kept++] = index;

@@ -155,8 +155,14 @@ TEST_F(BaselineStrategiesTest,
   // Beside the object, where no line of sight from a point passes: free by space carving
   // from the camera centre the view directions give back (the camera now, here).
   EXPECT_EQ(grid.at(grid.CellOf(Eigen::Vector3d(1.5 * kRadius_m, 0, 0))), Cell::kFree);
-  ASSERT_GE(grid.carving_cameras_O().size(), 2u);
-  EXPECT_LT((grid.carving_cameras_O()[1] - CurrentCamera_O(input_).translation()).norm(), 1e-3);
+  // Every view direction points at the camera now: the centre they give back is that one,
+  // and a recorded copy of it is not kept twice.
+  EXPECT_EQ(grid.carving_cameras_O().size(), 1u);
+  const OccupancyGrid tracked(input_.points_O, input_.view_dirs_O,
+                              CurrentCamera_O(input_).translation(), OccupancyGridOptions{},
+                              {CurrentCamera_O(input_).translation(), Eigen::Vector3d(0, 0.6, 0)});
+  EXPECT_EQ(tracked.carving_cameras_O().size(), 2u);
+  EXPECT_EQ(tracked.at(tracked.CellOf(-1.5 * kRadius_m * towards_camera)), Cell::kFree);
 }
 
 TEST_F(BaselineStrategiesTest, RandomIsDeterministicPerSeedAndCoversEveryAction) {
