@@ -1,5 +1,6 @@
 #include "common/mesh/hole_filling.h"
 
+#include <cstddef>
 #include <map>
 #include <set>
 #include <utility>
@@ -15,45 +16,58 @@ int FillHoles(TriangleMesh* mesh) {
   }
   // A hole's loop runs against its triangles' direction: boundary half-edge a->b gives the
   // loop edge b->a. Where a vertex has several loop edges leaving it (two holes touching at
-  // a vertex), the edges are taken one at a time, so any boundary splits into simple loops.
+  // a vertex), the edges are taken one at a time.
   std::map<int, std::vector<int>> next;
   for (const auto& [a, b] : half_edges) {
     if (!half_edges.count({b, a})) next[b].push_back(a);
   }
   int closed = 0;
+  auto close_loop = [&](std::vector<int>::const_iterator first,
+                        std::vector<int>::const_iterator last) {
+    const size_t n = static_cast<size_t>(last - first);
+    if (n < 3) return;
+    Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+    for (auto it = first; it != last; ++it) centroid += mesh->vertices[*it];
+    centroid /= static_cast<float>(n);
+    const int c = static_cast<int>(mesh->vertices.size());
+    mesh->vertices.push_back(centroid);
+    for (size_t i = 0; i < n; ++i) {
+      // The loop edge a -> b is the reverse of its neighbour's edge, so the new triangle
+      // (a, b, c) faces the same way as the neighbour.
+      mesh->triangles.emplace_back(first[i], first[(i + 1) % n], c);
+    }
+    ++closed;
+  };
+  std::map<int, size_t> position;  // of each vertex on the path being followed
   for (auto& [start, outs] : next) {
     while (!outs.empty()) {
-      std::vector<int> loop{start};
+      // Follow the loop edges from `start`. Coming back to a vertex already on the path
+      // (the start, or a vertex where two holes touch) closes the simple loop from there:
+      // a fan over a loop that passed a vertex twice would give that vertex's spoke four
+      // triangles.
+      std::vector<int> path{start};
+      position.clear();
+      position[start] = 0;
       int v = start;
-      bool ok = true;
-      while (true) {
+      while (!path.empty()) {
         auto it = next.find(v);
-        if (it == next.end() || it->second.empty()) {
-          ok = false;  // a dead end: not a loop
-          break;
-        }
+        if (it == next.end() || it->second.empty()) break;  // a dead end: not a loop
         const int w = it->second.back();
         it->second.pop_back();
-        if (w == start) break;
-        if (loop.size() > mesh->vertices.size()) {
-          ok = false;
-          break;
+        auto seen = position.find(w);
+        if (seen == position.end()) {
+          position[w] = path.size();
+          path.push_back(w);
+          v = w;
+          continue;
         }
-        loop.push_back(w);
+        const size_t j = seen->second;
+        close_loop(path.cbegin() + static_cast<std::ptrdiff_t>(j), path.cend());
+        for (size_t k = j + 1; k < path.size(); ++k) position.erase(path[k]);
+        path.resize(j + 1);
+        if (j == 0) break;  // back at the start
         v = w;
       }
-      if (!ok || loop.size() < 3) continue;
-      Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
-      for (int i : loop) centroid += mesh->vertices[i];
-      centroid /= static_cast<float>(loop.size());
-      const int c = static_cast<int>(mesh->vertices.size());
-      mesh->vertices.push_back(centroid);
-      for (size_t i = 0; i < loop.size(); ++i) {
-        // The loop edge loop[i] -> loop[i+1] is the reverse of its neighbour's edge, so the
-        // new triangle (loop[i], loop[i+1], c) faces the same way as the neighbour.
-        mesh->triangles.emplace_back(loop[i], loop[(i + 1) % loop.size()], c);
-      }
-      ++closed;
     }
   }
   return closed;

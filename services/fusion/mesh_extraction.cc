@@ -1,6 +1,7 @@
 #include "services/fusion/mesh_extraction.h"
 
 #include "common/mesh/hole_filling.h"
+#include "common/mesh/manifold_repair.h"
 
 #include <algorithm>
 #include <chrono>
@@ -20,12 +21,6 @@ mesh::TriangleMesh FromOpen3d(const open3d::geometry::TriangleMesh& m) {
   for (const Eigen::Vector3d& v : m.vertices_) out.vertices.push_back(v.cast<float>());
   out.triangles = m.triangles_;
   return out;
-}
-
-void ToOpen3d(const mesh::TriangleMesh& m, open3d::geometry::TriangleMesh* out) {
-  out->Clear();
-  for (const Eigen::Vector3f& v : m.vertices) out->vertices_.push_back(v.cast<double>());
-  out->triangles_ = m.triangles;
 }
 
 }  // namespace
@@ -55,35 +50,25 @@ MeshResult ExtractMesh(const std::vector<FusedPoint>& cloud, const config::Meshi
     for (size_t i = 0; i < densities.size(); ++i) remove[i] = densities[i] < sorted[k];
     o3d_mesh->RemoveVerticesByMask(remove);
   }
-  // Clean-up: vertices the iso-surface puts twice at one place, the degenerate triangles that
-  // leaves, and small detached patches far from the data (keep the largest component).
+  // Clean-up: vertices the iso-surface puts twice at one place and the degenerate triangles
+  // that leaves.
   o3d_mesh->RemoveDuplicatedVertices();
   o3d_mesh->RemoveDegenerateTriangles();
   o3d_mesh->RemoveDuplicatedTriangles();
-  {
-    auto [cluster_of_triangle, cluster_sizes, cluster_areas] = o3d_mesh->ClusterConnectedTriangles();
-    if (cluster_sizes.size() > 1) {
-      const int largest = static_cast<int>(std::max_element(cluster_sizes.begin(), cluster_sizes.end()) -
-                                           cluster_sizes.begin());
-      std::vector<bool> remove(cluster_of_triangle.size());
-      for (size_t i = 0; i < remove.size(); ++i) remove[i] = cluster_of_triangle[i] != largest;
-      o3d_mesh->RemoveTrianglesByMask(remove);
-      o3d_mesh->RemoveUnreferencedVertices();
-    }
-  }
-  // Open3D's Poisson leaves cracks where the octree's depth changes on a partial scan: cut
-  // non-manifold edges free (Open3D removes their smallest triangles) and close every
-  // boundary loop with a fan; twice, as closing can expose a few more.
   MeshResult result;
-  for (int pass = 0; pass < 3; ++pass) {
-    o3d_mesh->RemoveNonManifoldEdges();
-    o3d_mesh->OrientTriangles();  // consistent winding, so every boundary loop can be followed
-    result.mesh = FromOpen3d(*o3d_mesh);
-    mesh::FillHoles(&result.mesh);
-    result.closed = mesh::IsClosed(result.mesh);
-    if (result.closed) break;
-    ToOpen3d(result.mesh, o3d_mesh.get());
-  }
+  result.mesh = FromOpen3d(*o3d_mesh);
+  // Repair, removing as little as possible. Where the iso-surface lies on itself (a wall of
+  // no thickness on a grid face: on the flat faces of the cube and the corner block, edges
+  // of 4 triangles) the wall goes; where its sheets touch along an edge or at a vertex they
+  // are cut apart, and where they cannot be, their triangles go. Then the largest component
+  // is kept (small detached patches far from the data), and every hole (those cuts, cracks
+  // where the octree's depth changes on a partial scan) is closed with a fan.
+  mesh::RemoveBackToBackTriangles(&result.mesh);
+  mesh::SplitNonManifold(&result.mesh);
+  mesh::RemoveNonManifoldEdgeTriangles(&result.mesh);  // what could not be cut apart (rare)
+  mesh::KeepLargestComponent(&result.mesh);
+  mesh::FillHoles(&result.mesh);
+  result.closed = mesh::IsClosed(result.mesh);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;
 }

@@ -177,7 +177,8 @@ TEST(LockstepRigTest, TheFusedCloudOfTrueKeyframesLiesOnTheObjectAndGrows) {
   const aurora::mesh_t& m = meshes.front();
   EXPECT_EQ(m.utime, c.utime);
   // On this partial scan Open3D's Poisson leaves ~170 boundary edges (cracks); the repair in
-  // ExtractMesh (non-manifold edges cut, winding made consistent, loops fanned) closes them.
+  // ExtractMesh (walls of no thickness removed, touching sheets cut apart, loops fanned)
+  // closes them.
   EXPECT_TRUE(m.watertight);
   mesh::TriangleMesh recon;
   for (const auto& v : m.vertex_m) recon.vertices.emplace_back(v[0], v[1], v[2]);
