@@ -2,7 +2,50 @@
 
 #include <cmath>
 
+#include "common/sim/sim_scene.h"
+
 namespace aurora::camera {
+namespace {
+
+constexpr int kQuantileBits = 12;
+constexpr int kQuantiles = 1 << kQuantileBits;
+constexpr uint64_t kGolden = 0x9E3779B97F4A7C15ULL;
+// Streams of a frame's seed: the bias, and the pixels.
+constexpr uint64_t kBiasStream = 0xb1a5b1a5b1a5b1a5ULL;
+constexpr uint64_t kPixelStream = 0x9e1f9e1f9e1f9e1fULL;
+
+// Phi^-1((i + 1/2) / N) for i < N, by bisection on Phi(x) = erfc(-x / sqrt 2) / 2, then scaled
+// so that the N values have variance 1 (the mid-points alone fall ~0.3 % short).
+std::array<float, kQuantiles> MakeQuantileTable() {
+  std::array<double, kQuantiles> q{};
+  for (int i = 0; i < kQuantiles / 2; ++i) {
+    const double p = (i + 0.5) / kQuantiles;
+    double lo = -10, hi = 0;
+    for (int k = 0; k < 80; ++k) {
+      const double mid = 0.5 * (lo + hi);
+      (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
+    }
+    q[i] = 0.5 * (lo + hi);
+    q[kQuantiles - 1 - i] = -q[i];  // symmetric: mean exactly 0
+  }
+  double sum_sq = 0;
+  for (double x : q) sum_sq += x * x;
+  const double scale = 1.0 / std::sqrt(sum_sq / kQuantiles);
+  std::array<float, kQuantiles> table{};
+  for (int i = 0; i < kQuantiles; ++i) table[i] = static_cast<float>(scale * q[i]);
+  return table;
+}
+
+const std::array<float, kQuantiles>& QuantileTable() {
+  static const std::array<float, kQuantiles> table = MakeQuantileTable();
+  return table;
+}
+
+}  // namespace
+
+double DepthNoiseModel::UnitNormal(uint64_t hash) {
+  return QuantileTable()[hash >> (64 - kQuantileBits)];
+}
 
 uint16_t ToMillimetres(double z_m, double depth_min_m, double depth_max_m) {
   if (!(z_m >= depth_min_m) || !(z_m <= depth_max_m)) return 0;
@@ -19,16 +62,16 @@ DepthNoiseModel::DepthNoiseModel(const config::DepthNoiseOptions& options, doubl
       sigma_rel_(options.sigma_rel()),
       min_cos_incidence_(std::cos(options.max_incidence_deg() * M_PI / 180.0)) {}
 
-double DepthNoiseModel::SampleBias(std::mt19937_64* rng) const {
+double DepthNoiseModel::SampleBias(uint64_t noise_seed) const {
   if (noise_free_ || options_.bias_sigma_mm() <= 0) return 0.0;
-  return std::normal_distribution<double>(0.0, options_.bias_sigma_mm() / 1000.0)(*rng);
+  return options_.bias_sigma_mm() / 1000.0 * UnitNormal(sim::SplitMix64(noise_seed ^ kBiasStream));
 }
 
 void DepthNoiseModel::Apply(const std::vector<float>& z_m, const std::vector<float>& cos_incidence,
                             int width, const PixelRect& rect, double bias_m,
-                            std::mt19937_64* rng, std::vector<uint16_t>* out_mm) const {
-  std::normal_distribution<double> unit_normal(0.0, 1.0);
-  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+                            uint64_t noise_seed, std::vector<uint16_t>* out_mm) const {
+  const std::array<float, kQuantiles>& quantiles = QuantileTable();
+  const uint64_t pixel_seed = sim::SplitMix64(noise_seed ^ kPixelStream);
   const double jump = options_.flying_pixel_jump_m();
   const int height = static_cast<int>(z_m.size()) / width;
   for (int v = rect.v0; v < rect.v1; ++v) {
@@ -41,9 +84,10 @@ void DepthNoiseModel::Apply(const std::vector<float>& z_m, const std::vector<flo
                            : 0;
         continue;
       }
-      // One draw per pixel in a fixed order, whatever the outcome: determinism.
-      const double n = unit_normal(*rng);
-      const double r = uniform(*rng);
+      // This pixel's draws, whatever the outcome.
+      const uint64_t hash = sim::SplitMix64(pixel_seed + kGolden * i);
+      const double n = quantiles[hash >> (64 - kQuantileBits)];
+      const double r = static_cast<double>(hash & 0xFFFFFFFFu) * 0x1p-32;
       if (z <= 0 || cos_incidence[i] < min_cos_incidence_ || r < options_.dropout_prob()) {
         (*out_mm)[i] = 0;
         continue;

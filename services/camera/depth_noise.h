@@ -1,7 +1,7 @@
 #pragma once
 
+#include <array>
 #include <cstdint>
-#include <random>
 #include <vector>
 
 #include "services/camera/proto/camera_options.pb.h"
@@ -18,19 +18,29 @@ struct PixelRect {
 //   z_meas = round_mm(z + b + N(0, sigma0 + sigma_rel z)),   b ~ N(0, bias_sigma) per frame,
 // 0 (no return) beyond [min, max] range, at incidence steeper than max_incidence, at random
 // dropouts; flying pixels between the two surfaces at depth jumps.
+//
+// The draws are counter-based: pixel i of a frame with seed s gets the 64-bit hash
+// splitmix64(s' + i gamma) (s' the frame's pixel stream), whose top 12 bits pick N(0, 1) from
+// an inverse-CDF table and whose low 32 bits are the pixel's uniform. A pixel's noise
+// depends only on (seed, pixel), not on which pixels were drawn before it: deterministic,
+// and a few nanoseconds a pixel instead of a Gaussian from a Mersenne twister.
 class DepthNoiseModel {
  public:
   DepthNoiseModel(const config::DepthNoiseOptions& options, double depth_min_m, double depth_max_m,
                   bool noise_free);
 
   // `z_m` (true depth, 0 = nothing) and `cos_incidence` are width*height; only `rect` is
-  // written into `out_mm`. Deterministic in `rng`'s state.
+  // written into `out_mm`. A function of (inputs, bias_m, noise_seed).
   void Apply(const std::vector<float>& z_m, const std::vector<float>& cos_incidence, int width,
-             const PixelRect& rect, double bias_m, std::mt19937_64* rng,
+             const PixelRect& rect, double bias_m, uint64_t noise_seed,
              std::vector<uint16_t>* out_mm) const;
 
-  // The per-frame bias b.
-  double SampleBias(std::mt19937_64* rng) const;
+  // The per-frame bias b of the frame with this seed.
+  double SampleBias(uint64_t noise_seed) const;
+
+  // N(0, 1) for a 64-bit hash: the top 12 bits pick one of 4096 equiprobable quantiles
+  // (mid-points, scaled to unit variance; the tails end at 3.5 sigma).
+  static double UnitNormal(uint64_t hash);
 
   double Sigma_m(double z_m) const { return noise_free_ ? 0.0 : sigma0_m_ + sigma_rel_ * z_m; }
 

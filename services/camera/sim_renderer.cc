@@ -153,10 +153,10 @@ void SimRenderer::BuildBackground() {
   // drawing 370k normals a frame.
   std::vector<float> cos_wall(n, 1.0f);
   for (size_t i = 0; i < n; ++i) cos_wall[i] = ray_dir_C_[i].z();
-  std::mt19937_64 rng(0x5eed0fa11ULL);
   wall_depth_mm_.assign(kWallVariants, std::vector<uint16_t>(n, 0));
   for (int k = 0; k < kWallVariants; ++k) {
-    noise_.Apply(wall_z_m_, cos_wall, w, PixelRect{0, 0, w, h}, 0.0, &rng, &wall_depth_mm_[k]);
+    noise_.Apply(wall_z_m_, cos_wall, w, PixelRect{0, 0, w, h}, 0.0, 0x5eed0fa11ULL + k,
+                 &wall_depth_mm_[k]);
   }
 }
 
@@ -223,8 +223,7 @@ void SimRenderer::Render(const Eigen::Isometry3d& X_WO, const sim::JointVector& 
   rtcCommitScene(e.scene);
 
   // Start from the wall.
-  std::mt19937_64 rng(noise_seed);
-  const int wall_variant = static_cast<int>(rng() % kWallVariants);
+  const int wall_variant = static_cast<int>(sim::SplitMix64(noise_seed) % kWallVariants);
   out->color.width = out->depth.width = out->mask.width = w;
   out->color.height = out->depth.height = out->mask.height = h;
   out->color.data = wall_rgb_;
@@ -282,8 +281,8 @@ void SimRenderer::Render(const Eigen::Isometry3d& X_WO, const sim::JointVector& 
       cos_incidence_[i] = static_cast<float>(cos_i);
     }
   }
-  noise_.Apply(out->true_depth_m, cos_incidence_, w, rect, noise_.SampleBias(&rng), &rng,
-               &out->depth.data);
+  noise_.Apply(out->true_depth_m, cos_incidence_, w, rect, noise_.SampleBias(noise_seed),
+               noise_seed, &out->depth.data);
 }
 
 }  // namespace aurora::camera

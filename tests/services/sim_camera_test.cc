@@ -216,8 +216,7 @@ TEST(DepthNoiseTest, RangeIncidenceAndFlyingPixels) {
   for (int u = 0; u < w; ++u) cosi[w + u] = 0.1f;  // ~84 degrees
   z[2 * w + 7] = 4.5f;                               // beyond the range
   std::vector<uint16_t> out(w * 3, 9999);
-  std::mt19937_64 rng(3);
-  dut.Apply(z, cosi, w, PixelRect{0, 0, w, 3}, 0.0, &rng, &out);
+  dut.Apply(z, cosi, w, PixelRect{0, 0, w, 3}, 0.0, /*noise_seed=*/3, &out);
   for (int u = 0; u < w; ++u) EXPECT_EQ(out[w + u], 0) << "grazing incidence gives no return";
   EXPECT_EQ(out[2 * w + 7], 0) << "beyond the range";
   EXPECT_GT(out[3], 620);  // the edge pixel of the near surface flies towards the far one
@@ -225,6 +224,69 @@ TEST(DepthNoiseTest, RangeIncidenceAndFlyingPixels) {
   EXPECT_NEAR(out[1], 600, 10);
   EXPECT_EQ(ToMillimetres(0.4, 0.5, 3.86), 0);
   EXPECT_EQ(ToMillimetres(1.2344, 0.5, 3.86), 1234);
+}
+
+TEST(DepthNoiseTest, TheCounterBasedDrawsHaveTheModelsStatisticsAndAreDeterministic) {
+  // sigma = 20 mm (1 mm rounding is then negligible), no bias, 1 % dropouts, no flying pixels
+  // (a flat wall has no depth jumps).
+  config::DepthNoiseOptions o;
+  o.set_sigma0_mm(20);
+  o.set_sigma_rel(0);
+  o.set_bias_sigma_mm(0);
+  o.set_dropout_prob(0.01);
+  const DepthNoiseModel dut(o, 0.5, 3.86, false);
+  const int w = 400, h = 250;
+  const std::vector<float> z(w * h, 1.5f), cosi(w * h, 1.0f);
+  std::vector<uint16_t> a(w * h), b(w * h), c(w * h);
+  dut.Apply(z, cosi, w, PixelRect{0, 0, w, h}, 0.0, 11, &a);
+  dut.Apply(z, cosi, w, PixelRect{0, 0, w, h}, 0.0, 11, &b);
+  dut.Apply(z, cosi, w, PixelRect{0, 0, w, h}, 0.0, 12, &c);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+  // A pixel's draw depends on (seed, pixel) only, not on the rectangle.
+  std::vector<uint16_t> part(w * h, 0);
+  dut.Apply(z, cosi, w, PixelRect{100, 50, 180, 90}, 0.0, 11, &part);
+  EXPECT_EQ(part[70 * w + 150], a[70 * w + 150]);
+  EXPECT_EQ(part[89 * w + 100], a[89 * w + 100]);
+
+  const double sigma = dut.Sigma_m(1.5);
+  ASSERT_DOUBLE_EQ(sigma, 0.02);
+  double sum = 0, sum_sq = 0;
+  int n = 0, dropped = 0, within_1 = 0, within_2 = 0;
+  for (uint16_t mm : a) {
+    if (mm == 0) {
+      ++dropped;
+      continue;
+    }
+    const double e = mm / 1000.0 - 1.5;
+    sum += e;
+    sum_sq += e * e;
+    within_1 += std::abs(mm - 1500) <= 20;  // |z + sigma n - 1.5 m| < 20.5 mm before rounding
+    within_2 += std::abs(mm - 1500) <= 40;
+    ++n;
+  }
+  const double mean = sum / n;
+  const double sd = std::sqrt(sum_sq / n - mean * mean);
+  EXPECT_LT(std::abs(mean), 4 * sigma / std::sqrt(n));  // 0 within 4 standard errors
+  EXPECT_NEAR(sd, std::sqrt(sigma * sigma + 1e-6 / 12), 0.01 * sigma);
+  EXPECT_NEAR(dropped / double(w * h), 0.01, 0.002);
+  // The shape: a Gaussian's share within 1 sigma (68 %) and 2 sigma (95 %), counted on the
+  // 1 mm steps.
+  EXPECT_NEAR(within_1 / double(n), std::erf(20.5 / 20 / std::sqrt(2.0)), 0.006);
+  EXPECT_NEAR(within_2 / double(n), std::erf(40.5 / 20 / std::sqrt(2.0)), 0.003);
+  // The table itself: symmetric, unit variance.
+  double table_sum = 0, table_sq = 0;
+  for (uint64_t i = 0; i < 4096; ++i) {
+    const double x = DepthNoiseModel::UnitNormal(i << 52);
+    table_sum += x;
+    table_sq += x * x;
+  }
+  EXPECT_NEAR(table_sum, 0, 1e-3);
+  EXPECT_NEAR(table_sq / 4096, 1.0, 1e-5);
+  std::printf("counter-based depth noise: mean %.3f mm, sd %.3f mm (model %.3f), dropouts %.4f, "
+              "within 1/2 sigma %.4f/%.4f\n",
+              1e3 * mean, 1e3 * sd, 1e3 * sigma, dropped / double(w * h), within_1 / double(n),
+              within_2 / double(n));
 }
 
 }  // namespace
