@@ -68,8 +68,8 @@ double DepthNoiseModel::SampleBias(uint64_t noise_seed) const {
 }
 
 void DepthNoiseModel::Apply(const std::vector<float>& z_m, const std::vector<float>& cos_incidence,
-                            int width, const PixelRect& rect, double bias_m,
-                            uint64_t noise_seed, std::vector<uint16_t>* out_mm) const {
+                            int width, const PixelRect& rect, double bias_m, uint64_t noise_seed,
+                            std::vector<uint16_t>* out_mm) const {
   const std::array<float, kQuantiles>& quantiles = QuantileTable();
   const uint64_t pixel_seed = sim::SplitMix64(noise_seed ^ kPixelStream);
   const double jump = options_.flying_pixel_jump_m();
