@@ -222,14 +222,32 @@ void SimRenderer::Render(const Eigen::Isometry3d& X_WO, const sim::JointVector& 
   rtcCommitGeometry(e.hand);
   rtcCommitScene(e.scene);
 
-  // Start from the wall.
+  // Start from the wall. A frame that Render filled before is the wall outside its rect:
+  // only that rect is put back (a few % of the image), not the whole frame copied again.
+  // The measured depth is a new noisy wall every frame.
   const int wall_variant = static_cast<int>(sim::SplitMix64(noise_seed) % kWallVariants);
+  const bool reused = out->color.width == w && out->color.height == h &&
+                      out->color.data.size() == 3 * num_pixels &&
+                      out->mask.data.size() == num_pixels &&
+                      out->true_depth_m.size() == num_pixels;
   out->color.width = out->depth.width = out->mask.width = w;
   out->color.height = out->depth.height = out->mask.height = h;
-  out->color.data = wall_rgb_;
+  if (reused) {
+    const PixelRect& old = out->rect;
+    for (int v = old.v0; v < old.v1; ++v) {
+      const size_t row = static_cast<size_t>(v) * w;
+      std::copy(wall_rgb_.begin() + 3 * (row + old.u0), wall_rgb_.begin() + 3 * (row + old.u1),
+                out->color.data.begin() + 3 * (row + old.u0));
+      std::fill(out->mask.data.begin() + row + old.u0, out->mask.data.begin() + row + old.u1, 0);
+      std::copy(wall_z_m_.begin() + row + old.u0, wall_z_m_.begin() + row + old.u1,
+                out->true_depth_m.begin() + row + old.u0);
+    }
+  } else {
+    out->color.data = wall_rgb_;
+    out->mask.data.assign(num_pixels, 0);
+    out->true_depth_m = wall_z_m_;
+  }
   out->depth.data = wall_depth_mm_[wall_variant];
-  out->mask.data.assign(num_pixels, 0);
-  out->true_depth_m = wall_z_m_;
   out->rect = VisibleRect(X_CO, links_C);
   const PixelRect& rect = out->rect;
   if (rect.empty()) return;

@@ -41,6 +41,8 @@ class SimRenderer {
   SimRenderer& operator=(const SimRenderer&) = delete;
 
   // X_WO: the object in the hand frame; q: the hand's joints; noise_seed: this frame's seed.
+  // `out`'s buffers are reused: a frame Render filled before must still be as Render left it
+  // outside its `rect` (the wall), which holds for a frame passed back unchanged.
   void Render(const Eigen::Isometry3d& X_WO, const sim::JointVector& q, uint64_t noise_seed,
               SimFrame* out);
 

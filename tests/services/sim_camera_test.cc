@@ -178,6 +178,23 @@ TEST_F(SimCameraTest, AFrameIsAPureFunctionOfPoseJointsAndSeed) {
   EXPECT_NE(fa.depth.data, fc.depth.data);
 }
 
+TEST_F(SimCameraTest, AReusedFrameIsTheSameAsAFreshOne) {
+  // Render puts back only the previous frame's rect of a reused frame: the object moved
+  // away must leave nothing behind.
+  SimRenderer dut(rig_, object_, hand_, Options(false));
+  Eigen::Isometry3d X_WO_moved = X_WO_;
+  X_WO_moved.translation() += Eigen::Vector3d(0.04, -0.03, 0.02);
+  const sim::JointVector q = hand_.GaitJoints(sim::Axis::kPosZ, 0.3);
+  SimFrame reused, fresh;
+  dut.Render(X_WO_, hand_.HoldJoints(), 7, &reused);
+  dut.Render(X_WO_moved, q, 8, &reused);
+  dut.Render(X_WO_moved, q, 8, &fresh);
+  EXPECT_EQ(reused.color.data, fresh.color.data);
+  EXPECT_EQ(reused.depth.data, fresh.depth.data);
+  EXPECT_EQ(reused.mask.data, fresh.mask.data);
+  EXPECT_EQ(reused.true_depth_m, fresh.true_depth_m);
+}
+
 TEST_F(SimCameraTest, TheWireFrameRoundTripsPoseAndImagesCompressed) {
   SimRenderer dut(rig_, object_, hand_, Options(false));
   SimFrame f;
