@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <vector>
 
 namespace aurora::camera {
 namespace {
@@ -54,6 +55,7 @@ struct SimRenderer::Embree {
   RTCGeometry hand = nullptr;
   size_t hand_vertices = 0;
   size_t hand_triangles = 0;
+  std::vector<RTCRayHit> rays;  // one row of the rect, reused
 
   ~Embree() {
     if (scene) rtcReleaseScene(scene);
@@ -254,13 +256,16 @@ void SimRenderer::Render(const Eigen::Isometry3d& X_WO, const sim::JointVector& 
 
   const Eigen::Matrix3d R_OC = X_CO.linear().transpose();
   const Eigen::Vector3d p_OC = -R_OC * X_CO.translation();
+  // A row of the rect at a time as one stream of coherent rays: Embree traces them in packets.
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  const int row_length = rect.u1 - rect.u0;
+  e.rays.resize(static_cast<size_t>(row_length));
   for (int v = rect.v0; v < rect.v1; ++v) {
     for (int u = rect.u0; u < rect.u1; ++u) {
-      const size_t i = static_cast<size_t>(v) * w + u;
-      const Eigen::Vector3f& d = ray_dir_C_[i];
-      RTCRayHit rh;
+      const Eigen::Vector3f& d = ray_dir_C_[static_cast<size_t>(v) * w + u];
+      RTCRayHit& rh = e.rays[u - rect.u0];
       rh.ray.org_x = rh.ray.org_y = rh.ray.org_z = 0.f;
       rh.ray.dir_x = d.x();
       rh.ray.dir_y = d.y();
@@ -268,11 +273,18 @@ void SimRenderer::Render(const Eigen::Isometry3d& X_WO, const sim::JointVector& 
       rh.ray.tnear = 0.f;
       rh.ray.tfar = std::numeric_limits<float>::infinity();
       rh.ray.mask = 0xFFFFFFFFu;
+      rh.ray.id = 0;
       rh.ray.flags = 0;
       rh.ray.time = 0.f;
       rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
       rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-      rtcIntersect1(e.scene, &context, &rh);
+    }
+    rtcIntersect1M(e.scene, &context, e.rays.data(), static_cast<unsigned>(row_length),
+                   sizeof(RTCRayHit));
+    for (int u = rect.u0; u < rect.u1; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      const Eigen::Vector3f& d = ray_dir_C_[i];
+      const RTCRayHit& rh = e.rays[u - rect.u0];
       cos_incidence_[i] = d.z();
       if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;  // the wall
       const double t = rh.ray.tfar;
