@@ -49,7 +49,9 @@ double DepthNoiseModel::UnitNormal(uint64_t hash) {
 
 uint16_t ToMillimetres(double z_m, double depth_min_m, double depth_max_m) {
   if (!(z_m >= depth_min_m) || !(z_m <= depth_max_m)) return 0;
-  return static_cast<uint16_t>(std::lround(z_m * 1000.0));
+  // Rounding half up by truncation: z >= 0 here, and inlined (std::lround is a libm call,
+  // 2 % of an episode).
+  return static_cast<uint16_t>(z_m * 1000.0 + 0.5);
 }
 
 DepthNoiseModel::DepthNoiseModel(const config::DepthNoiseOptions& options, double depth_min_m,
