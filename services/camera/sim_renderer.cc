@@ -230,8 +230,7 @@ void SimRenderer::Render(const Eigen::Isometry3d& X_WO, const sim::JointVector& 
   const int wall_variant = static_cast<int>(sim::SplitMix64(noise_seed) % kWallVariants);
   const bool reused = out->color.width == w && out->color.height == h &&
                       out->color.data.size() == 3 * num_pixels &&
-                      out->mask.data.size() == num_pixels &&
-                      out->true_depth_m.size() == num_pixels;
+                      out->mask.data.size() == num_pixels && out->true_depth_m.size() == num_pixels;
   out->color.width = out->depth.width = out->mask.width = w;
   out->color.height = out->depth.height = out->mask.height = h;
   if (reused) {
