@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <vector>
 
 namespace aurora::camera {
 namespace {
@@ -54,6 +55,7 @@ struct SimRenderer::Embree {
   RTCGeometry hand = nullptr;
   size_t hand_vertices = 0;
   size_t hand_triangles = 0;
+  std::vector<RTCRayHit> rays;  // one row of the rect, reused
 
   ~Embree() {
     if (scene) rtcReleaseScene(scene);
@@ -153,10 +155,10 @@ void SimRenderer::BuildBackground() {
   // drawing 370k normals a frame.
   std::vector<float> cos_wall(n, 1.0f);
   for (size_t i = 0; i < n; ++i) cos_wall[i] = ray_dir_C_[i].z();
-  std::mt19937_64 rng(0x5eed0fa11ULL);
   wall_depth_mm_.assign(kWallVariants, std::vector<uint16_t>(n, 0));
   for (int k = 0; k < kWallVariants; ++k) {
-    noise_.Apply(wall_z_m_, cos_wall, w, PixelRect{0, 0, w, h}, 0.0, &rng, &wall_depth_mm_[k]);
+    noise_.Apply(wall_z_m_, cos_wall, w, PixelRect{0, 0, w, h}, 0.0, 0x5eed0fa11ULL + k,
+                 &wall_depth_mm_[k]);
   }
 }
 
@@ -222,28 +224,47 @@ void SimRenderer::Render(const Eigen::Isometry3d& X_WO, const sim::JointVector& 
   rtcCommitGeometry(e.hand);
   rtcCommitScene(e.scene);
 
-  // Start from the wall.
-  std::mt19937_64 rng(noise_seed);
-  const int wall_variant = static_cast<int>(rng() % kWallVariants);
+  // Start from the wall. A frame that Render filled before is the wall outside its rect:
+  // only that rect is put back (a few % of the image), not the whole frame copied again.
+  // The measured depth is a new noisy wall every frame.
+  const int wall_variant = static_cast<int>(sim::SplitMix64(noise_seed) % kWallVariants);
+  const bool reused = out->color.width == w && out->color.height == h &&
+                      out->color.data.size() == 3 * num_pixels &&
+                      out->mask.data.size() == num_pixels && out->true_depth_m.size() == num_pixels;
   out->color.width = out->depth.width = out->mask.width = w;
   out->color.height = out->depth.height = out->mask.height = h;
-  out->color.data = wall_rgb_;
+  if (reused) {
+    const PixelRect& old = out->rect;
+    for (int v = old.v0; v < old.v1; ++v) {
+      const size_t row = static_cast<size_t>(v) * w;
+      std::copy(wall_rgb_.begin() + 3 * (row + old.u0), wall_rgb_.begin() + 3 * (row + old.u1),
+                out->color.data.begin() + 3 * (row + old.u0));
+      std::fill(out->mask.data.begin() + row + old.u0, out->mask.data.begin() + row + old.u1, 0);
+      std::copy(wall_z_m_.begin() + row + old.u0, wall_z_m_.begin() + row + old.u1,
+                out->true_depth_m.begin() + row + old.u0);
+    }
+  } else {
+    out->color.data = wall_rgb_;
+    out->mask.data.assign(num_pixels, 0);
+    out->true_depth_m = wall_z_m_;
+  }
   out->depth.data = wall_depth_mm_[wall_variant];
-  out->mask.data.assign(num_pixels, 0);
-  out->true_depth_m = wall_z_m_;
   out->rect = VisibleRect(X_CO, links_C);
   const PixelRect& rect = out->rect;
   if (rect.empty()) return;
 
   const Eigen::Matrix3d R_OC = X_CO.linear().transpose();
   const Eigen::Vector3d p_OC = -R_OC * X_CO.translation();
+  // A row of the rect at a time as one stream of coherent rays: Embree traces them in packets.
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  const int row_length = rect.u1 - rect.u0;
+  e.rays.resize(static_cast<size_t>(row_length));
   for (int v = rect.v0; v < rect.v1; ++v) {
     for (int u = rect.u0; u < rect.u1; ++u) {
-      const size_t i = static_cast<size_t>(v) * w + u;
-      const Eigen::Vector3f& d = ray_dir_C_[i];
-      RTCRayHit rh;
+      const Eigen::Vector3f& d = ray_dir_C_[static_cast<size_t>(v) * w + u];
+      RTCRayHit& rh = e.rays[u - rect.u0];
       rh.ray.org_x = rh.ray.org_y = rh.ray.org_z = 0.f;
       rh.ray.dir_x = d.x();
       rh.ray.dir_y = d.y();
@@ -251,11 +272,18 @@ void SimRenderer::Render(const Eigen::Isometry3d& X_WO, const sim::JointVector& 
       rh.ray.tnear = 0.f;
       rh.ray.tfar = std::numeric_limits<float>::infinity();
       rh.ray.mask = 0xFFFFFFFFu;
+      rh.ray.id = 0;
       rh.ray.flags = 0;
       rh.ray.time = 0.f;
       rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
       rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-      rtcIntersect1(e.scene, &context, &rh);
+    }
+    rtcIntersect1M(e.scene, &context, e.rays.data(), static_cast<unsigned>(row_length),
+                   sizeof(RTCRayHit));
+    for (int u = rect.u0; u < rect.u1; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      const Eigen::Vector3f& d = ray_dir_C_[i];
+      const RTCRayHit& rh = e.rays[u - rect.u0];
       cos_incidence_[i] = d.z();
       if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;  // the wall
       const double t = rh.ray.tfar;
@@ -282,8 +310,8 @@ void SimRenderer::Render(const Eigen::Isometry3d& X_WO, const sim::JointVector& 
       cos_incidence_[i] = static_cast<float>(cos_i);
     }
   }
-  noise_.Apply(out->true_depth_m, cos_incidence_, w, rect, noise_.SampleBias(&rng), &rng,
-               &out->depth.data);
+  noise_.Apply(out->true_depth_m, cos_incidence_, w, rect, noise_.SampleBias(noise_seed),
+               noise_seed, &out->depth.data);
 }
 
 }  // namespace aurora::camera
