@@ -29,3 +29,6 @@ endforeach()
 add_executable(aurora-render-report-figures render_report_figures.cc)
 target_link_libraries(aurora-render-report-figures PRIVATE aurora_figures)
 aurora_warnings(aurora-render-report-figures)
+
+# Batch experiments (Python driver over aurora-run), next to the binaries it runs.
+configure_file(aurora-experiment ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/aurora-experiment COPYONLY)
