@@ -24,6 +24,7 @@ namespace {
 struct EpisodeResult {
   double wall_s = 0;
   int keyframes = 0, points = 0, triangles = 0;
+  double meshing_ms = 0;
   bool closed = false, finished = false;
   std::vector<aurora::eval::FScore> pcd, mesh;
 };
@@ -43,6 +44,7 @@ EpisodeResult RunEpisode(const std::string& config_dir, const std::string& objec
   r.keyframes = rec.cloud.num_keyframes;
   r.points = rec.cloud.num_points;
   r.triangles = rec.mesh.num_triangles;
+  r.meshing_ms = rec.mesh.extraction_ms;
   r.closed = rec.mesh.watertight;
   r.pcd = aurora::eval::PointCloudFScores(aurora::eval::Points(rec.cloud), rec.truth.mesh, 10000, 1);
   r.mesh = aurora::eval::MeshFScores(aurora::eval::Mesh(rec.mesh), rec.truth.mesh, 10000, 2);
@@ -62,10 +64,10 @@ int main(int argc, char** argv) {
   const auto planner = aurora::config::LoadConfig<aurora::config::PlannerOptions>(config_dir + "/planner.pbtxt");
   std::printf("in-process lockstep episodes, true poses, planner '%s', budget %.0f s, one core\n",
               planner.strategy().c_str(), planner.budget_s());
-  std::printf("%-13s %7s %5s %7s %8s  %-17s %-17s %6s\n", "object", "wall s", "kf", "points",
+  std::printf("%-13s %7s %8s %5s %7s %8s  %-17s %-17s %6s\n", "object", "wall s", "mesh s", "kf", "points",
               "tris", "PCD F@2/5/10", "Mesh F@2/5/10", "closed");
   std::string json = "{\"bench\":\"episode\",\"planner\":\"" + planner.strategy() + "\",\"episodes\":{";
-  double worst_wall = 0;
+  double worst_wall = 0, worst_meshing_ms = 0;
   bool first = true;
   for (const std::string& object : objects) {
     const EpisodeResult r = RunEpisode(config_dir, object, work);
@@ -74,22 +76,24 @@ int main(int argc, char** argv) {
       std::printf("%-13s %7.1f  did not finish (no mesh)\n", object.c_str(), r.wall_s);
       continue;
     }
-    std::printf("%-13s %7.2f %5d %7d %8d  %.2f/%.2f/%.2f    %.2f/%.2f/%.2f    %6s\n", object.c_str(),
-                r.wall_s, r.keyframes, r.points, r.triangles, r.pcd[0].f, r.pcd[1].f, r.pcd[2].f,
+    worst_meshing_ms = std::max(worst_meshing_ms, r.meshing_ms);
+    std::printf("%-13s %7.2f %8.2f %5d %7d %8d  %.2f/%.2f/%.2f    %.2f/%.2f/%.2f    %6s\n", object.c_str(),
+                r.wall_s, r.meshing_ms / 1e3, r.keyframes, r.points, r.triangles, r.pcd[0].f, r.pcd[1].f, r.pcd[2].f,
                 r.mesh[0].f, r.mesh[1].f, r.mesh[2].f, r.closed ? "yes" : "no");
     char buf[400];
     std::snprintf(buf, sizeof(buf),
-                  "%s\"%s\":{\"wall_s\":%.3f,\"keyframes\":%d,\"points\":%d,\"pcd_fscore\":{\"2mm\":%.4f,"
+                  "%s\"%s\":{\"wall_s\":%.3f,\"meshing_s\":%.3f,\"keyframes\":%d,\"points\":%d,\"pcd_fscore\":{\"2mm\":%.4f,"
                   "\"5mm\":%.4f,\"10mm\":%.4f},\"mesh_fscore\":{\"2mm\":%.4f,\"5mm\":%.4f,\"10mm\":%.4f},"
                   "\"mesh_watertight\":%s}",
-                  first ? "" : ",", object.c_str(), r.wall_s, r.keyframes, r.points, r.pcd[0].f,
+                  first ? "" : ",", object.c_str(), r.wall_s, r.meshing_ms / 1e3, r.keyframes, r.points, r.pcd[0].f,
                   r.pcd[1].f, r.pcd[2].f, r.mesh[0].f, r.mesh[1].f, r.mesh[2].f,
                   r.closed ? "true" : "false");
     json += buf;
     first = false;
   }
-  std::printf("slowest episode: %.2f s wall for %.0f s of rig time (target <= 5 s)\n", worst_wall,
-              planner.budget_s());
-  std::printf("%s},\"worst_wall_s\":%.3f,\"target_wall_s\":5}\n", json.c_str(), worst_wall);
+  std::printf("slowest episode: %.2f s wall for %.0f s of rig time (target <= 5 s); slowest meshing of the "
+              "final cloud %.2f s (target <= 3 s)\n", worst_wall, planner.budget_s(), worst_meshing_ms / 1e3);
+  std::printf("%s},\"worst_wall_s\":%.3f,\"target_wall_s\":5,\"worst_meshing_s\":%.3f,\"target_meshing_s\":3}\n",
+              json.c_str(), worst_wall, worst_meshing_ms / 1e3);
   return 0;
 }
