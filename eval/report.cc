@@ -136,6 +136,11 @@ void WriteReport(const std::string& dir, const ReportInfo& info, const EpisodeRe
     }
     regret_sum += ro.regret;
   }
+  std::vector<double> planning;
+  for (const auto& p : r.plans) planning.push_back(p.total_ms);
+  std::sort(planning.begin(), planning.end());
+  const double planning_median = planning.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                                  : planning[planning.size() / 2];
   const double corr_mean = corr_n > 0 ? corr_sum / corr_n : std::numeric_limits<double>::quiet_NaN();
   {
     const std::string path = dir + "/report.json";
@@ -151,7 +156,8 @@ void WriteReport(const std::string& dir, const ReportInfo& info, const EpisodeRe
       << "},\n  \"timeline\": [\n    " << timeline.str()
       << "\n  ],\n  \"plan_steps\": [\n    " << steps.str()
       << "\n  ],\n  \"timings_ms\": {\"tracker_per_frame\": " << Num(r.tracker_ms_median)
-      << ", \"fusion_per_keyframe\": " << Num(r.fusion_ms_median) << ", \"meshing\": "
+      << ", \"fusion_per_keyframe\": " << Num(r.fusion_ms_median) << ", \"planner_per_step\": "
+      << Num(planning_median) << ", \"meshing\": "
       << Num(r.mesh.extraction_ms) << "},\n  \"frames\": {\"published\": " << r.frames_published
       << ", \"tracked\": " << r.frames_tracked << ", \"keyframes\": " << r.keyframes
       << ", \"dropped\": " << r.frames_missing << "},\n  \"fused_points\": " << r.cloud.num_points
