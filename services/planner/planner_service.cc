@@ -19,7 +19,7 @@ PlannerService::PlannerService(const config::PlannerOptions& options,
       episodes_(context.status->Counter("episodes")),
       waits_for_fusion_(context.status->Counter("waits_for_fusion")) {
   try {
-    strategy_ = MakeStrategy(options.strategy());
+    strategy_ = MakeStrategy(options.strategy(), options);
   } catch (const std::invalid_argument& e) {
     throw config::ConfigError(context.config_path + ": field 'strategy': " + e.what());
   }

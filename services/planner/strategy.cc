@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "services/planner/ray_gpis_strategy.h"
+
 namespace aurora::planner {
 
 ScheduleStrategy::ScheduleStrategy(std::string name, std::vector<sim::Axis> schedule)
@@ -14,9 +16,13 @@ Decision ScheduleStrategy::Plan(const PlanningInput& input) {
   return d;
 }
 
-std::vector<std::string> StrategyNames() { return {"x", "y", "z", "fixed"}; }
+std::vector<std::string> StrategyNames() {
+  return {"x", "y", "z", "fixed", "ray-gpis", "ray-gpis-no-interp", "ray-gpis-no-rf",
+          "ray-gpis-no-novelty"};
+}
 
-std::unique_ptr<Strategy> MakeStrategy(const std::string& name) {
+std::unique_ptr<Strategy> MakeStrategy(const std::string& name,
+                                       const config::PlannerOptions& options) {
   using sim::Axis;
   if (name == "x") return std::make_unique<ScheduleStrategy>(name, std::vector{Axis::kNegX});
   if (name == "y") return std::make_unique<ScheduleStrategy>(name, std::vector{Axis::kNegY});
@@ -25,10 +31,18 @@ std::unique_ptr<Strategy> MakeStrategy(const std::string& name) {
     return std::make_unique<ScheduleStrategy>(
         name, std::vector{Axis::kPosZ, Axis::kNegX, Axis::kNegY, Axis::kPosZ, Axis::kNegX});
   }
+  // Ray-GPIS and its ablations (Table 2(b)).
+  if (name == "ray-gpis" || name == "ray-gpis-no-interp" || name == "ray-gpis-no-rf" ||
+      name == "ray-gpis-no-novelty") {
+    config::RayGpisOptions o = options.ray_gpis();
+    if (name == "ray-gpis-no-interp") o.set_miss_interpolation(false);
+    if (name == "ray-gpis-no-rf") o.set_receptive_field(false);
+    if (name == "ray-gpis-no-novelty") o.set_novelty(false);
+    return std::make_unique<RayGpisStrategy>(name, o);
+  }
   std::string known;
   for (const std::string& n : StrategyNames()) known += (known.empty() ? "" : ", ") + n;
-  throw std::invalid_argument("unknown planner strategy '" + name + "' (built so far: " + known +
-                              "; ray-gpis and the active baselines come with the planner issue)");
+  throw std::invalid_argument("unknown planner strategy '" + name + "' (built so far: " + known + ")");
 }
 
 }  // namespace aurora::planner

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "common/sim/hand_model.h"
+#include "services/planner/proto/planner_options.pb.h"
 
 namespace aurora::planner {
 
@@ -64,7 +65,10 @@ class ScheduleStrategy : public Strategy {
 // The strategies built so far.
 std::vector<std::string> StrategyNames();
 
-// @throws std::invalid_argument naming the strategy and listing those available.
-std::unique_ptr<Strategy> MakeStrategy(const std::string& name);
+// The strategy `name`, configured by `options` (ray-gpis reads `ray_gpis`; the default
+// options validate a name without a config). @throws std::invalid_argument naming the
+// strategy and listing those available.
+std::unique_ptr<Strategy> MakeStrategy(const std::string& name,
+                                       const config::PlannerOptions& options = {});
 
 }  // namespace aurora::planner

@@ -1,5 +1,7 @@
 #include "services/planner/planner_service.h"
 
+#include <cmath>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -121,12 +123,52 @@ TEST_F(PlannerServiceTest, WithoutAutostartItWaitsForAnEpisodeStart) {
 
 TEST_F(PlannerServiceTest, AnUnknownStrategyIsAConfigErrorListingTheBuiltOnes) {
   try {
-    Start("strategy: \"ray-gpis\"\nbudget_s: 30\nsegment_duration_s: 6\n");
+    Start("strategy: \"ray-gpis-2\"\nbudget_s: 30\nsegment_duration_s: 6\n");
     FAIL() << "no error";
   } catch (const config::ConfigError& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("field 'strategy': unknown planner strategy 'ray-gpis'"));
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("x, y, z, fixed"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("field 'strategy': unknown planner strategy 'ray-gpis-2'"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("x, y, z, fixed, ray-gpis"));
   }
+}
+
+TEST_F(PlannerServiceTest, RayGpisStartsWithPlusZThenPlansOnTheCloudWithDiagnostics) {
+  Start("strategy: \"ray-gpis\"\nbudget_s: 30\nsegment_duration_s: 6\n"
+        "rig_calibration_file: \"rig_calibration.pbtxt\"\nray_gpis { num_directions: 256 }\n");
+  HandState(0, -1, false);  // no cloud yet: the paper's first action
+  ASSERT_EQ(commands_->size(), 1u);
+  EXPECT_EQ((*commands_)[0].axis, aurora::hand_command_t::AXIS_POS_Z);
+  EXPECT_EQ((*records_)[0].planner, "ray-gpis");
+  // A hemisphere of 4 cm radius (z <= 0 in O) is fused; the segment ends.
+  aurora::point_cloud_t c{};
+  c.utime = 6 * kS;
+  const double golden = M_PI * (3 - std::sqrt(5.0));
+  for (int i = 0; i < 4000; ++i) {
+    const double z = -(i + 0.5) / 4000, rho = std::sqrt(1 - z * z);
+    c.p_m.push_back({static_cast<float>(0.04 * rho * std::cos(golden * i)),
+                     static_cast<float>(0.04 * rho * std::sin(golden * i)),
+                     static_cast<float>(0.04 * z)});
+  }
+  c.num_points = static_cast<int32_t>(c.p_m.size());
+  Publish(channels::kFusedCloud, c);
+  Spin(0.02);
+  HandState(6 * kS, 1, true);
+  ASSERT_EQ(commands_->size(), 2u);
+  const auto& r = records_->back();
+  EXPECT_EQ(r.step, 1);
+  EXPECT_EQ(r.num_directions, 256);
+  EXPECT_GT(r.num_hits, 64);
+  EXPECT_EQ(r.num_hits + r.num_misses, 256);
+  EXPECT_GT(r.num_interpolated, 0);
+  EXPECT_GT(r.u_max, 0);
+  EXPECT_LE(r.u_q95, r.u_max);
+  EXPECT_GT(r.u_eta_max, 0);
+  EXPECT_GT(r.nbv_dir_O[2], 0.5);  // towards the missing half
+  EXPECT_GT(r.gp_update_ms, 0);
+  EXPECT_EQ(r.cloud_points, 4000);
+  // The command is the arg max of the scores.
+  int best = 0;
+  for (int i = 1; i < r.num_actions; ++i) best = r.score[i] > r.score[best] ? i : best;
+  EXPECT_EQ(commands_->back().axis, r.action[best]);
 }
 
 }  // namespace

@@ -1,0 +1,142 @@
+// aurora bench planner: one Ray-GPIS planning update, from P_t to the command (KD-tree and
+// 1-NN spacing, rays and anchors, GP fit and receptive-field variance, novelty and u*, the
+// action mapping), N = 1024 directions, |P_t| about 20k points sampled on the visible part of
+// an object. Median of 25 runs with the production GP (LOCAL) against the exact dense GP
+// measured in the same run, and whether they pick the same NBV on every object.
+// Target (issue 5): median <= 25 ms on one core.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "common/config/config_loader.h"
+#include "common/config/rig_calibration.h"
+#include "common/mesh/object_library.h"
+#include "common/mesh/surface_sampling.h"
+#include "common/sim/hand_model.h"
+#include "services/planner/nbv_to_action.h"
+#include "services/planner/proto/planner_options.pb.h"
+#include "services/planner/ray_gpis.h"
+
+namespace {
+
+using aurora::planner::RayField;
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+// The points of `object` whose surface faces within ~100 deg of `view_O`: a partial cloud.
+std::vector<Eigen::Vector3f> PartialCloud(const std::string& object, const Eigen::Vector3d& view_O,
+                                          int samples) {
+  std::vector<Eigen::Vector3f> normals;
+  const auto all = aurora::mesh::SampleSurface(aurora::mesh::MakeObject(object).mesh, samples, 7, &normals);
+  std::vector<Eigen::Vector3f> seen;
+  for (size_t i = 0; i < all.size(); ++i) {
+    if (normals[i].cast<double>().dot(view_O) > -0.2) seen.push_back(all[i]);
+  }
+  return seen;
+}
+
+struct Run {
+  RayField field;
+  size_t action = 0;
+  double mapping_ms = 0, total_ms = 0;
+};
+
+Run Plan(const aurora::planner::RayGpis& planner, const std::vector<Eigen::Vector3f>& cloud,
+         const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_WC) {
+  Run r;
+  const auto t0 = std::chrono::steady_clock::now();
+  r.field = planner.Compute(cloud);
+  const auto t1 = std::chrono::steady_clock::now();
+  const auto m = aurora::planner::MapNbvToAction(r.field.u[static_cast<size_t>(r.field.best)],
+                                                 r.field.c, X_WO, X_WC, 1e-6);
+  const auto t2 = std::chrono::steady_clock::now();
+  r.action = m.best;
+  r.mapping_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  r.total_ms = std::chrono::duration<double, std::milli>(t2 - t0).count();
+  return r;
+}
+
+}  // namespace
+
+int main() {
+  const std::string dir = AURORA_CONFIG_DIR_FOR_BENCH;
+  const auto rig = aurora::config::LoadRig(dir + "/rig_calibration.pbtxt");
+  const auto options =
+      aurora::config::LoadConfig<aurora::config::PlannerOptions>(dir + "/planner.pbtxt");
+  aurora::config::RayGpisOptions local_options = options.ray_gpis();
+  local_options.mutable_gp()->set_solver(aurora::config::GpOptions::LOCAL);
+  aurora::config::RayGpisOptions dense_options = local_options;
+  dense_options.mutable_gp()->set_solver(aurora::config::GpOptions::DENSE);
+  const aurora::planner::RayGpis local(local_options), dense(dense_options);
+
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+  X_WO.linear() = Eigen::AngleAxisd(0.6, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  X_WO.translation() = Eigen::Vector3d(0, 0, 0.05);
+  // The cloud: what a camera along the rig's viewing direction saw of the pepper.
+  const Eigen::Vector3d view_W = (rig.X_WC.translation() - X_WO.translation()).normalized();
+  const auto cloud = PartialCloud("pepper", X_WO.linear().transpose() * view_W, 32000);
+
+  constexpr int kRuns = 25, kDenseRuns = 3;
+  std::vector<double> total, index, rays, gp, scoring, mapping, dense_total, dense_gp;
+  Run last;
+  for (int i = 0; i < kRuns; ++i) {
+    last = Plan(local, cloud, X_WO, rig.X_WC);
+    total.push_back(last.total_ms);
+    index.push_back(last.field.index_ms);
+    rays.push_back(last.field.rays_ms);
+    gp.push_back(last.field.gp_ms);
+    scoring.push_back(last.field.scoring_ms);
+    mapping.push_back(last.mapping_ms);
+  }
+  Run ref;
+  for (int i = 0; i < kDenseRuns; ++i) {
+    ref = Plan(dense, cloud, X_WO, rig.X_WC);
+    dense_total.push_back(ref.total_ms);
+    dense_gp.push_back(ref.field.gp_ms);
+  }
+  const RayField& f = last.field;
+  std::printf("planner: one Ray-GPIS update, N = %zu directions, |P_t| = %zu points (pepper, "
+              "partial), one core\n",
+              f.u.size(), cloud.size());
+  std::printf("  hits %d, misses %d (interpolated %d), GP on %d anchors, local_anchors %d\n",
+              f.num_hits, f.num_misses, f.num_interpolated, f.num_hits,
+              local_options.gp().local_anchors());
+  std::printf("  median of %d runs: total %.2f ms (target <= 25 ms)\n", kRuns, Median(total));
+  std::printf("    KD-tree + 1-NN spacing %.2f ms, rays + anchors %.2f ms, GP + receptive "
+              "fields %.2f ms, novelty + u* %.2f ms, action mapping %.3f ms\n",
+              Median(index), Median(rays), Median(gp), Median(scoring), Median(mapping));
+  std::printf("  dense reference (median of %d): total %.1f ms, GP %.1f ms: %.1fx slower\n",
+              kDenseRuns, Median(dense_total), Median(dense_gp), Median(dense_total) / Median(total));
+  std::printf("  same NBV as dense: %s, same action: %s\n", f.best == ref.field.best ? "yes" : "no",
+              last.action == ref.action ? "yes" : "no");
+
+  // NBV agreement over the six objects, each seen from three sides.
+  int steps = 0, same_nbv = 0, same_action = 0;
+  for (const std::string& name : aurora::mesh::KnownObjectNames()) {
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d view_O =
+          Eigen::AngleAxisd(2.1 * k, Eigen::Vector3d(0.3, 1, 0.2).normalized()) * Eigen::Vector3d(1, 0, 0.3).normalized();
+      const auto c = PartialCloud(name, view_O, 32000);
+      const Run a = Plan(local, c, X_WO, rig.X_WC), b = Plan(dense, c, X_WO, rig.X_WC);
+      ++steps;
+      same_nbv += a.field.best == b.field.best;
+      same_action += a.action == b.action;
+    }
+  }
+  std::printf("  over %d partial views of the six objects: same NBV %d, same action %d\n", steps,
+              same_nbv, same_action);
+  std::printf(
+      "{\"bench\":\"planner\",\"num_directions\":%zu,\"cloud_points\":%zu,\"hits\":%d,"
+      "\"median_ms\":%.3f,\"index_ms\":%.3f,\"rays_ms\":%.3f,\"gp_ms\":%.3f,\"scoring_ms\":%.3f,"
+      "\"mapping_ms\":%.4f,\"dense_median_ms\":%.1f,\"dense_ratio\":%.2f,\"target_ms\":25,"
+      "\"agreement_steps\":%d,\"same_nbv\":%d,\"same_action\":%d}\n",
+      f.u.size(), cloud.size(), f.num_hits, Median(total), Median(index), Median(rays),
+      Median(gp), Median(scoring), Median(mapping), Median(dense_total),
+      Median(dense_total) / Median(total), steps, same_nbv, same_action);
+  return 0;
+}

@@ -1,0 +1,144 @@
+#include "services/planner/nbv_to_action.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+namespace aurora::planner {
+namespace {
+
+using Alignment = ActionMapping::Alignment;
+constexpr size_t kNegX = 0, kNegY = 1, kPosZ = 2;  // indices into kActions
+
+Eigen::Isometry3d CameraAt(const Eigen::Vector3d& p_W) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = p_W;
+  return X;
+}
+
+TEST(NbvToActionTest, TheActionsAreMinusXMinusYPlusZ) {
+  EXPECT_EQ(sim::AxisDirection_W(kActions[kNegX]), Eigen::Vector3d(-1, 0, 0));
+  EXPECT_EQ(sim::AxisDirection_W(kActions[kNegY]), Eigen::Vector3d(0, -1, 0));
+  EXPECT_EQ(sim::AxisDirection_W(kActions[kPosZ]), Eigen::Vector3d(0, 0, 1));
+}
+
+TEST(NbvToActionTest, QuarterTurnAboutMinusX) {
+  // The NBV is the object's top (+z); the camera is along +y. Turning +z into +y is a
+  // rotation by pi/2 about z x y = -x: omega = (-pi/2, 0, 0), so -x scores pi/2.
+  const ActionMapping m = MapNbvToAction({0, 0, 1}, {0, 0, 0}, Eigen::Isometry3d::Identity(),
+                                         CameraAt({0, 0.5, 0}), 1e-6);
+  EXPECT_EQ(m.alignment, Alignment::kGeneral);
+  EXPECT_NEAR(m.theta_rad, M_PI / 2, 1e-12);
+  EXPECT_TRUE(m.omega_W.isApprox(Eigen::Vector3d(-M_PI / 2, 0, 0), 1e-12));
+  EXPECT_NEAR(m.scores[kNegX], M_PI / 2, 1e-12);
+  EXPECT_NEAR(m.scores[kNegY], 0, 1e-12);
+  EXPECT_NEAR(m.scores[kPosZ], 0, 1e-12);
+  EXPECT_EQ(m.best, kNegX);
+}
+
+TEST(NbvToActionTest, ObjectPoseAndCentreEnterThroughRwoAndTheCameraDirection) {
+  // R_WO: pi/2 about z, so u_O = +x is d_W = +y. The object's centre c_O = (0, 0, 0.01) sits
+  // at (0.1, 0, 0.11) in W; the camera at (0.1, -0.3, 0.41): v_W = (0, -1, 1) / sqrt 2.
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+  X_WO.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  X_WO.translation() = Eigen::Vector3d(0.1, 0, 0.1);
+  const ActionMapping m = MapNbvToAction({1, 0, 0}, {0, 0, 0.01}, X_WO, CameraAt({0.1, -0.3, 0.41}), 1e-6);
+  EXPECT_TRUE(m.d_W.isApprox(Eigen::Vector3d(0, 1, 0), 1e-12));
+  EXPECT_TRUE(m.v_W.isApprox(Eigen::Vector3d(0, -1, 1) / std::sqrt(2.0), 1e-12));
+  // d^T v = -1/sqrt 2: theta = 3 pi / 4; d x v = (1, 0, 0) / sqrt 2 -> k = +x.
+  EXPECT_NEAR(m.theta_rad, 3 * M_PI / 4, 1e-12);
+  EXPECT_TRUE(m.omega_W.isApprox(Eigen::Vector3d(3 * M_PI / 4, 0, 0), 1e-12));
+  EXPECT_NEAR(m.scores[kNegX], -3 * M_PI / 4, 1e-12);
+  EXPECT_NEAR(m.scores[kNegY], 0, 1e-12);
+  EXPECT_NEAR(m.scores[kPosZ], 0, 1e-12);
+  EXPECT_NE(m.best, kNegX);  // turning about -x turns the NBV away
+  // exp(theta [k]x) d = v (A.19).
+  EXPECT_TRUE((Eigen::AngleAxisd(m.theta_rad, m.omega_W.normalized()) * m.d_W).isApprox(m.v_W, 1e-12));
+}
+
+TEST(NbvToActionTest, AGeneralDirectionPicksTheMostAlignedAxis) {
+  const Eigen::Vector3d u = Eigen::Vector3d(0.3, -0.2, 0.9).normalized();
+  const Eigen::Vector3d v = Eigen::Vector3d(1, 1, 0.2).normalized();
+  const ActionMapping m =
+      MapNbvToAction(u, {0, 0, 0}, Eigen::Isometry3d::Identity(), CameraAt(0.4 * v), 1e-6);
+  const double theta = std::acos(u.dot(v));
+  const Eigen::Vector3d omega = theta * u.cross(v).normalized();
+  for (size_t a = 0; a < kActions.size(); ++a) {
+    EXPECT_NEAR(m.scores[a], sim::AxisDirection_W(kActions[a]).dot(omega), 1e-12);
+  }
+  EXPECT_EQ(m.best, static_cast<size_t>(std::max_element(m.scores.begin(), m.scores.end()) -
+                                        m.scores.begin()));
+}
+
+TEST(NbvToActionTest, ParallelNeedsNoRotationAndKeepsTheViewAxis) {
+  // The NBV already faces the camera (above the palm): omega = 0, every score 0, and the
+  // rotation about the viewing axis (+z) keeps it facing.
+  const ActionMapping m = MapNbvToAction({0, 0, 1}, {0, 0, 0}, Eigen::Isometry3d::Identity(),
+                                         CameraAt({0, 0, 0.5}), 1e-6);
+  EXPECT_EQ(m.alignment, Alignment::kParallel);
+  EXPECT_EQ(m.theta_rad, 0.0);
+  EXPECT_EQ(m.omega_W, Eigen::Vector3d::Zero());
+  for (double s : m.scores) EXPECT_EQ(s, 0.0);
+  EXPECT_EQ(m.best, kPosZ);
+  // Camera along +x: -x is the viewing axis.
+  EXPECT_EQ(MapNbvToAction({1, 0, 0}, {0, 0, 0}, Eigen::Isometry3d::Identity(),
+                           CameraAt({0.5, 0, 0}), 1e-6).best,
+            kNegX);
+}
+
+TEST(NbvToActionTest, AntiparallelTurnsHalfwayAboutTheMostPerpendicularAxis) {
+  // The NBV faces away from a camera along +y. Of the axes, -x and +z are both wholly
+  // orthogonal to v: the first in kActions order, -x, is k; theta = pi.
+  const ActionMapping m = MapNbvToAction({0, -1, 0}, {0, 0, 0}, Eigen::Isometry3d::Identity(),
+                                         CameraAt({0, 0.5, 0}), 1e-6);
+  EXPECT_EQ(m.alignment, Alignment::kAntiparallel);
+  EXPECT_NEAR(m.theta_rad, M_PI, 1e-12);
+  EXPECT_TRUE(m.omega_W.isApprox(Eigen::Vector3d(-M_PI, 0, 0), 1e-12));
+  EXPECT_NEAR(m.scores[kNegX], M_PI, 1e-12);
+  EXPECT_NEAR(m.scores[kNegY], 0, 1e-12);
+  EXPECT_NEAR(m.scores[kPosZ], 0, 1e-12);
+  EXPECT_EQ(m.best, kNegX);
+  EXPECT_TRUE((Eigen::AngleAxisd(m.theta_rad, m.omega_W.normalized()) * m.d_W).isApprox(m.v_W, 1e-12));
+  // Camera above the palm (+z), NBV facing the palm: +z is the viewing axis and useless;
+  // -x and -y tie, -x wins.
+  const ActionMapping below = MapNbvToAction({0, 0, -1}, {0, 0, 0}, Eigen::Isometry3d::Identity(),
+                                             CameraAt({0, 0, 0.5}), 1e-6);
+  EXPECT_EQ(below.alignment, Alignment::kAntiparallel);
+  EXPECT_EQ(below.best, kNegX);
+  EXPECT_NEAR(below.scores[kPosZ], 0, 1e-12);
+  // A camera in the x-z plane: -y is the only axis wholly orthogonal to v.
+  const Eigen::Vector3d v = Eigen::Vector3d(1, 0, 1).normalized();
+  const ActionMapping tilted = MapNbvToAction(-v, {0, 0, 0}, Eigen::Isometry3d::Identity(),
+                                              CameraAt(0.5 * v), 1e-6);
+  EXPECT_EQ(tilted.best, kNegY);
+  EXPECT_NEAR(tilted.scores[kNegY], M_PI, 1e-12);
+}
+
+TEST(NbvToActionTest, SweepScoresCountWhatEachRotationBringsIntoView) {
+  // Camera along +y. Uncertainty on the top (+z) only: a turn about -x brings +z to +y at a
+  // quarter turn; about -y it stays 90 deg away; about +z it does not move.
+  const std::vector<Eigen::Vector3d> u = {{0, 0, 1}, {0, 1, 0}, {0, -1, 0}};
+  const auto s = SweepScores(u, {1.0, 0.0, 0.0}, Eigen::Matrix3d::Identity(), {0, 1, 0}, M_PI,
+                             M_PI / 3, 12);
+  EXPECT_DOUBLE_EQ(s[kNegX], 1.0);
+  EXPECT_DOUBLE_EQ(s[kNegY], 0.0);
+  EXPECT_DOUBLE_EQ(s[kPosZ], 0.0);
+  // What is already in view does not count; the back (-y) comes round about -x and +z by pi.
+  const auto back = SweepScores(u, {0.0, 2.0, 1.0}, Eigen::Matrix3d::Identity(), {0, 1, 0},
+                                M_PI, M_PI / 3, 12);
+  EXPECT_DOUBLE_EQ(back[kNegX], 1.0 / 3);
+  EXPECT_DOUBLE_EQ(back[kNegY], 0.0);
+  EXPECT_DOUBLE_EQ(back[kPosZ], 1.0 / 3);
+  // The segment's angle matters: a sixth of a turn brings +z within 60 deg of +y, not less.
+  EXPECT_DOUBLE_EQ(SweepScores(u, {1.0, 0, 0}, Eigen::Matrix3d::Identity(), {0, 1, 0},
+                               M_PI / 6 - 0.01, M_PI / 3, 12)[kNegX],
+                   0.0);
+  // The object's orientation: R_WO turns u_O = +x to +z in W.
+  const Eigen::Matrix3d R_WO =
+      Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  EXPECT_DOUBLE_EQ(SweepScores({{1, 0, 0}}, {1.0}, R_WO, {0, 1, 0}, M_PI, M_PI / 3, 12)[kNegX],
+                   1.0);
+}
+
+}  // namespace
+}  // namespace aurora::planner
