@@ -6,6 +6,7 @@
 // Target (issue 5): median <= 25 ms on one core.
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -43,12 +44,20 @@ std::vector<Eigen::Vector3f> PartialCloud(const std::string& object, const Eigen
 struct Run {
   RayField field;
   size_t action = 0;
-  double mapping_ms = 0, total_ms = 0;
+  double mapping_ms = 0, total_ms = 0, cpu_ms = 0;
 };
+
+// This thread's CPU time: unlike the wall clock, not inflated when other jobs share the cores.
+double ThreadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
 
 Run Plan(const aurora::planner::RayGpis& planner, const std::vector<Eigen::Vector3f>& cloud,
          const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_WC) {
   Run r;
+  const double cpu0 = ThreadCpuMs();
   const auto t0 = std::chrono::steady_clock::now();
   r.field = planner.Compute(cloud);
   const auto t1 = std::chrono::steady_clock::now();
@@ -58,12 +67,15 @@ Run Plan(const aurora::planner::RayGpis& planner, const std::vector<Eigen::Vecto
   r.action = m.best;
   r.mapping_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
   r.total_ms = std::chrono::duration<double, std::milli>(t2 - t0).count();
+  r.cpu_ms = ThreadCpuMs() - cpu0;
   return r;
 }
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  // --production-only: skip the dense reference and the agreement (for profiling).
+  const bool production_only = argc > 1 && std::string(argv[1]) == "--production-only";
   const std::string dir = AURORA_CONFIG_DIR_FOR_BENCH;
   const auto rig = aurora::config::LoadRig(dir + "/rig_calibration.pbtxt");
   const auto options =
@@ -81,19 +93,21 @@ int main() {
   const Eigen::Vector3d view_W = (rig.X_WC.translation() - X_WO.translation()).normalized();
   const auto cloud = PartialCloud("pepper", X_WO.linear().transpose() * view_W, 32000);
 
-  constexpr int kRuns = 25, kDenseRuns = 3;
-  std::vector<double> total, index, rays, gp, scoring, mapping, dense_total, dense_gp;
+  constexpr int kRuns = 25;
+  const int kDenseRuns = production_only ? 0 : 3;
+  std::vector<double> total, cpu, index, rays, gp, scoring, mapping, dense_total, dense_gp;
   Run last;
   for (int i = 0; i < kRuns; ++i) {
     last = Plan(local, cloud, X_WO, rig.X_WC);
     total.push_back(last.total_ms);
+    cpu.push_back(last.cpu_ms);
     index.push_back(last.field.index_ms);
     rays.push_back(last.field.rays_ms);
     gp.push_back(last.field.gp_ms);
     scoring.push_back(last.field.scoring_ms);
     mapping.push_back(last.mapping_ms);
   }
-  Run ref;
+  Run ref = last;
   for (int i = 0; i < kDenseRuns; ++i) {
     ref = Plan(dense, cloud, X_WO, rig.X_WC);
     dense_total.push_back(ref.total_ms);
@@ -106,7 +120,8 @@ int main() {
   std::printf("  hits %d, misses %d (interpolated %d), GP on %d anchors, local_anchors %d\n",
               f.num_hits, f.num_misses, f.num_interpolated, f.num_hits,
               local_options.gp().local_anchors());
-  std::printf("  median of %d runs: total %.2f ms (target <= 25 ms)\n", kRuns, Median(total));
+  std::printf("  median of %d runs: total %.2f ms wall, %.2f ms thread CPU (target <= 25 ms)\n",
+              kRuns, Median(total), Median(cpu));
   std::printf("    KD-tree + 1-NN spacing %.2f ms, rays + anchors %.2f ms, GP + receptive "
               "fields %.2f ms, novelty + u* %.2f ms, action mapping %.3f ms\n",
               Median(index), Median(rays), Median(gp), Median(scoring), Median(mapping));
@@ -118,6 +133,7 @@ int main() {
   // NBV agreement over the six objects, each seen from three sides.
   int steps = 0, same_nbv = 0, same_action = 0;
   for (const std::string& name : aurora::mesh::KnownObjectNames()) {
+    if (production_only) break;
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector3d view_O =
           Eigen::AngleAxisd(2.1 * k, Eigen::Vector3d(0.3, 1, 0.2).normalized()) * Eigen::Vector3d(1, 0, 0.3).normalized();
@@ -132,10 +148,10 @@ int main() {
               same_nbv, same_action);
   std::printf(
       "{\"bench\":\"planner\",\"num_directions\":%zu,\"cloud_points\":%zu,\"hits\":%d,"
-      "\"median_ms\":%.3f,\"index_ms\":%.3f,\"rays_ms\":%.3f,\"gp_ms\":%.3f,\"scoring_ms\":%.3f,"
+      "\"median_ms\":%.3f,\"median_cpu_ms\":%.3f,\"index_ms\":%.3f,\"rays_ms\":%.3f,\"gp_ms\":%.3f,\"scoring_ms\":%.3f,"
       "\"mapping_ms\":%.4f,\"dense_median_ms\":%.1f,\"dense_ratio\":%.2f,\"target_ms\":25,"
       "\"agreement_steps\":%d,\"same_nbv\":%d,\"same_action\":%d}\n",
-      f.u.size(), cloud.size(), f.num_hits, Median(total), Median(index), Median(rays),
+      f.u.size(), cloud.size(), f.num_hits, Median(total), Median(cpu), Median(index), Median(rays),
       Median(gp), Median(scoring), Median(mapping), Median(dense_total),
       Median(dense_total) / Median(total), steps, same_nbv, same_action);
   return 0;

@@ -45,7 +45,7 @@ class CappedNearest {
 
 struct PointIndex::Tree {
   explicit Tree(const std::vector<Eigen::Vector3f>* points)
-      : set{points}, index(3, set, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {
+      : set{points}, index(3, set, nanoflann::KDTreeSingleIndexAdaptorParams(24)) {
     if (!points->empty()) index.buildIndex();
   }
   PointSet set;

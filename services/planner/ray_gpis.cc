@@ -57,6 +57,80 @@ double MedianSpacing(const std::vector<Eigen::Vector3f>& points, const PointInde
 
 }  // namespace
 
+namespace {
+
+// Cube-map cells: the face of the largest component, then the other two components over it.
+constexpr int kCubeSide = 16;
+constexpr int kNumCubeCells = 6 * kCubeSide * kCubeSide;
+
+size_t CubeCell(const Eigen::Vector3d& w) {
+  const Eigen::Vector3d a = w.cwiseAbs();
+  int axis = 0;
+  if (a.y() > a[axis]) axis = 1;
+  if (a.z() > a[axis]) axis = 2;
+  const int face = 2 * axis + (w[axis] < 0 ? 1 : 0);
+  const double inv = 1.0 / a[axis];
+  const double s = w[(axis + 1) % 3] * inv, t = w[(axis + 2) % 3] * inv;  // in [-1, 1]
+  const int i = std::min(kCubeSide - 1, static_cast<int>((s + 1) * 0.5 * kCubeSide));
+  const int j = std::min(kCubeSide - 1, static_cast<int>((t + 1) * 0.5 * kCubeSide));
+  return static_cast<size_t>((face * kCubeSide + i) * kCubeSide + j);
+}
+
+Eigen::Vector3d CubeCellPoint(int face, double s, double t) {
+  Eigen::Vector3d w;
+  const int axis = face / 2;
+  w[axis] = face % 2 == 0 ? 1.0 : -1.0;
+  w[(axis + 1) % 3] = s;
+  w[(axis + 2) % 3] = t;
+  return w.normalized();
+}
+
+}  // namespace
+
+DirectionGrid::DirectionGrid(const std::vector<Eigen::Vector3d>& u) : u_(u) {
+  lists_.assign(static_cast<size_t>(kNumCubeCells * kNumClasses), {});
+  for (int face = 0; face < 6; ++face) {
+    for (int i = 0; i < kCubeSide; ++i) {
+      for (int j = 0; j < kCubeSide; ++j) {
+        const double s0 = -1 + 2.0 * i / kCubeSide, s1 = -1 + 2.0 * (i + 1) / kCubeSide;
+        const double t0 = -1 + 2.0 * j / kCubeSide, t1 = -1 + 2.0 * (j + 1) / kCubeSide;
+        const Eigen::Vector3d centre = CubeCellPoint(face, 0.5 * (s0 + s1), 0.5 * (t0 + t1));
+        double cell_radius = 0;  // the cell is the spherical quad of its corners
+        for (double s : {s0, s1}) {
+          for (double t : {t0, t1}) {
+            const double c = std::clamp(centre.dot(CubeCellPoint(face, s, t)), -1.0, 1.0);
+            cell_radius = std::max(cell_radius, std::acos(c));
+          }
+        }
+        const size_t cell = static_cast<size_t>((face * kCubeSide + i) * kCubeSide + j);
+        for (int k = 0; k < kNumClasses; ++k) {
+          const double reach = std::min(kPi, ClassAngle(k) + cell_radius + 1e-6);
+          auto& list = lists_[cell * kNumClasses + static_cast<size_t>(k)];
+          for (size_t r = 0; r < u.size(); ++r) {
+            if (centre.dot(u[r]) >= std::cos(reach)) list.push_back(static_cast<uint32_t>(r));
+          }
+        }
+      }
+    }
+  }
+  all_.resize(u.size());
+  for (size_t r = 0; r < u.size(); ++r) all_[r] = static_cast<uint32_t>(r);
+}
+
+double DirectionGrid::ClassAngle(int k) { return 2.5 * kPi / 180 * (1 << k); }
+
+const std::vector<uint32_t>& DirectionGrid::Candidates(const Eigen::Vector3d& w, double rho,
+                                                       double radius) const {
+  // The ball's angular radius alpha = asin(radius / rho); the smallest class that holds it.
+  const double sin_alpha = radius / rho;
+  for (int k = 0; k < kNumClasses; ++k) {
+    if (ClassAngle(k) < kPi / 2 && sin_alpha <= std::sin(ClassAngle(k))) {
+      return lists_[CubeCell(w) * kNumClasses + static_cast<size_t>(k)];
+    }
+  }
+  return all_;  // alpha beyond the largest class, or the ball holds c
+}
+
 std::vector<Eigen::Vector3d> FibonacciDirections(int n) {
   std::vector<Eigen::Vector3d> u(static_cast<size_t>(std::max(n, 0)));
   const double golden_angle = kPi * (3.0 - std::sqrt(5.0));
@@ -140,7 +214,9 @@ void ReceptiveField(const config::RayGpisOptions& options, const Eigen::Vector3d
 }
 
 RayGpis::RayGpis(const config::RayGpisOptions& options)
-    : options_(options), directions_(FibonacciDirections(options.num_directions())) {}
+    : options_(options),
+      directions_(FibonacciDirections(options.num_directions())),
+      grid_(directions_) {}
 
 RayField RayGpis::Compute(const std::vector<Eigen::Vector3f>& points_O) const {
   RayField f;
@@ -162,31 +238,37 @@ RayField RayGpis::Compute(const std::vector<Eigen::Vector3f>& points_O) const {
   if (!(f.r_m > 0)) return f;
 
   // --- Hit rays and first-hit depths (equations 2, A.3 to A.6), on N_t evenly spaced
-  // samples t_j of [0, t_max]. A sample at distance d from P_t proves every later sample closer
-  // than d - tau_hit along the ray a miss (triangle inequality), so those are skipped: the
-  // same t0 as testing every sample, with a fraction of the KD-tree queries.
+  // samples t_j of [0, t_max]. Rather than asking the KD-tree about every sample, every point
+  // p of P_t marks the samples within tau_hit of it: on ray u they are the t_j r within the
+  // chord |t r - w^T u| < sqrt(tau^2 - |w|^2 + (w^T u)^2), w = p - c, and only rays within
+  // asin(tau / |w|) of w can have one (found through a polar grid of the directions). The
+  // first marked sample of each ray is t0: the same as testing every sample.
   clock = std::chrono::steady_clock::now();
   const int num_t = options_.num_ray_samples();
   const double dt_m = options_.t_max() / (num_t - 1) * f.r_m;  // sample spacing in metres
   const double tau = options_.tau_hit_m();
-  const Eigen::Vector3f c_f = f.c.cast<float>();
+  std::vector<int> first(n, num_t);  // first sample within tau; num_t: none
+  for (const Eigen::Vector3f& p : points_O) {
+    const Eigen::Vector3d w = p.cast<double>() - f.c;
+    const double rho = w.norm();
+    for (uint32_t i : grid_.Candidates(w, rho, tau)) {
+      const double a = w.dot(f.u[i]);
+      const double chord2 = tau * tau - (rho * rho - a * a);
+      if (chord2 <= 0) continue;
+      const double h = std::sqrt(chord2);
+      // The smallest j with j dt > a - h, if it is also < a + h.
+      const int j = std::max(0, static_cast<int>(std::floor((a - h) / dt_m)) + 1);
+      if (j < first[i] && j * dt_m < a + h) first[i] = j;
+    }
+  }
   std::vector<size_t> hits;
   std::vector<Eigen::Vector3d> hit_dirs;
   for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3f step = (dt_m * f.u[i]).cast<float>();
-    int j = 0;
-    while (j < num_t) {
-      const double d = index.NearestDistance(c_f + static_cast<float>(j) * step);
-      if (d < tau) {  // m_i = 1 (A.4); the first such t_j is t0 (A.5)
-        f.kind[i] = RayField::kHit;
-        f.t0[i] = options_.t_max() * j / (num_t - 1);
-        hits.push_back(i);
-        hit_dirs.push_back(f.u[i]);
-        break;
-      }
-      // Conservative by a hair against rounding: never skip a sample that could hit.
-      j += std::max(1, static_cast<int>(std::ceil((d - tau) / dt_m * (1.0 - 1e-6))));
-    }
+    if (first[i] >= num_t) continue;  // m_i = 0 (A.4)
+    f.kind[i] = RayField::kHit;
+    f.t0[i] = options_.t_max() * first[i] / (num_t - 1);  // (A.5)
+    hits.push_back(i);
+    hit_dirs.push_back(f.u[i]);
   }
   f.num_hits = static_cast<int>(hits.size());
   f.num_misses = static_cast<int>(n) - f.num_hits;
@@ -247,15 +329,32 @@ RayField RayGpis::Compute(const std::vector<Eigen::Vector3f>& points_O) const {
   // --- Novelty (equation 5) and the next-best view (equation 6).
   clock = std::chrono::steady_clock::now();
   const double scale = options_.beta() * f.d1nn_m;
+  // Beyond 6 beta d1nn, eta = 1 - exp(-36) = 1 in double precision.
+  const double saturated_m = 6.0 * scale;
   double best_score = -1;
   for (size_t i = 0; i < n; ++i) {
     if (f.kind[i] == RayField::kExcluded) continue;
     if (options_.novelty()) {
-      double d_nn = 0;  // mean 1-NN distance from the field's samples to P_t
+      // Mean 1-NN distance from the field's samples to P_t. Distance to P_t is 1-Lipschitz:
+      // every sample is within `spread` of the anchor, so one query at the anchor bounds them
+      // all, and where that bound saturates eta the samples need no queries of their own.
+      const Eigen::Vector3d x0 = f.Anchor(i);
+      double spread = 0;
       for (Eigen::Index s = 0; s < fields[i].cols(); ++s) {
-        d_nn += index.NearestDistance(fields[i].col(s).cast<float>());
+        spread = std::max(spread, (fields[i].col(s) - x0).norm());
       }
-      d_nn /= static_cast<double>(fields[i].cols());
+      const double d0 = index.NearestDistanceCapped(x0.cast<float>(),
+                                                    static_cast<float>(saturated_m + spread));
+      double d_nn = 0;
+      if (d0 >= saturated_m + spread) {
+        d_nn = saturated_m;
+      } else {
+        const auto cap = static_cast<float>(d0 + spread + 1e-4);  // never binds
+        for (Eigen::Index s = 0; s < fields[i].cols(); ++s) {
+          d_nn += index.NearestDistanceCapped(fields[i].col(s).cast<float>(), cap);
+        }
+        d_nn /= static_cast<double>(fields[i].cols());
+      }
       const double z = scale > 0 ? d_nn / scale : std::numeric_limits<double>::infinity();
       f.eta[i] = d_nn > 0 ? 1.0 - std::exp(-z * z) : 0.0;
     } else {

@@ -33,6 +33,25 @@ void ReceptiveField(const config::RayGpisOptions& options, const Eigen::Vector3d
                     double r_m, const Eigen::Vector3d& u, double t0, Eigen::Matrix3Xd* points,
                     std::vector<double>* weights);
 
+// A fixed set of unit directions, indexed for "which rays from the origin can pass within a
+// radius of this point": for every cell of a cube map of the sphere and every angle of a
+// short doubling ladder (2.5 deg to 80 deg), the directions within that angle of the cell.
+class DirectionGrid {
+ public:
+  explicit DirectionGrid(const std::vector<Eigen::Vector3d>& u);
+  // A superset of the directions whose rays from the origin pass within `radius` of `w`
+  // (|w| = `rho`), i.e. of those within asin(radius / rho) of w; every one when |w| <= radius.
+  const std::vector<uint32_t>& Candidates(const Eigen::Vector3d& w, double rho,
+                                          double radius) const;
+
+ private:
+  static constexpr int kNumClasses = 6;
+  static double ClassAngle(int k);
+  std::vector<Eigen::Vector3d> u_;
+  std::vector<std::vector<uint32_t>> lists_;  // [cell * kNumClasses + class]
+  std::vector<uint32_t> all_;
+};
+
 // What Ray-GPIS computes from P_t (paper §3.2, Appendix B), one entry per direction.
 struct RayField {
   enum Kind : uint8_t { kHit = 0, kInterpolated = 1, kExcluded = 2 };
@@ -69,6 +88,7 @@ class RayGpis {
  private:
   const config::RayGpisOptions options_;
   const std::vector<Eigen::Vector3d> directions_;
+  const DirectionGrid grid_;
 };
 
 }  // namespace aurora::planner

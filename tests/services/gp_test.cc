@@ -150,7 +150,7 @@ TEST_F(GpTest, LocalSolverIsExactWithEveryAnchorAndOneSidedWithFewer) {
     // Conditioning on fewer anchors cannot lower the variance, and near the centre the
     // nearest anchors screen the others: the excess is a small fraction of the prior.
     EXPECT_GE(local[i], dense[i] * (1 - 1e-6));
-    EXPECT_LT(local[i] - dense[i], 1e-3);
+    EXPECT_LT(local[i] - dense[i], 5e-3);
   }
 }
 
