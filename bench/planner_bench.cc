@@ -5,6 +5,7 @@
 // measured in the same run, and whether they pick the same NBV on every object.
 // Target (issue 5): median <= 25 ms on one core.
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <ctime>
 #include <cstdio>
@@ -131,7 +132,8 @@ int main(int argc, char** argv) {
               last.action == ref.action ? "yes" : "no");
 
   // NBV agreement over the six objects, each seen from three sides.
-  int steps = 0, same_nbv = 0, same_action = 0;
+  // Same NBV: the same direction, or one the dense GP scores equally (to 1e-6: a tie).
+  int steps = 0, same_nbv = 0, tied_nbv = 0, same_action = 0;
   for (const std::string& name : aurora::mesh::KnownObjectNames()) {
     if (production_only) break;
     for (int k = 0; k < 3; ++k) {
@@ -141,18 +143,28 @@ int main(int argc, char** argv) {
       const Run a = Plan(local, c, X_WO, rig.X_WC), b = Plan(dense, c, X_WO, rig.X_WC);
       ++steps;
       same_nbv += a.field.best == b.field.best;
+      const auto ia = static_cast<size_t>(a.field.best), ib = static_cast<size_t>(b.field.best);
+      tied_nbv += a.field.best != b.field.best && b.field.Score(ia) >= (1 - 1e-6) * b.field.Score(ib);
+      if (a.field.best != b.field.best) {
+        std::printf("    %s view %d: NBVs %.1f deg apart; dense U eta %.4g at its u*, %.4g at the "
+                    "local u*\n",
+                    name.c_str(), k,
+                    std::acos(std::min(1.0, a.field.u[ia].dot(b.field.u[ib]))) * 180 / 3.14159265358979,
+                    b.field.Score(ib), b.field.Score(ia));
+      }
       same_action += a.action == b.action;
     }
   }
-  std::printf("  over %d partial views of the six objects: same NBV %d, same action %d\n", steps,
-              same_nbv, same_action);
+  std::printf("  over %d partial views of the six objects: same NBV %d (and %d exact ties in the "
+              "dense score), same action %d\n",
+              steps, same_nbv, tied_nbv, same_action);
   std::printf(
       "{\"bench\":\"planner\",\"num_directions\":%zu,\"cloud_points\":%zu,\"hits\":%d,"
       "\"median_ms\":%.3f,\"median_cpu_ms\":%.3f,\"index_ms\":%.3f,\"rays_ms\":%.3f,\"gp_ms\":%.3f,\"scoring_ms\":%.3f,"
       "\"mapping_ms\":%.4f,\"dense_median_ms\":%.1f,\"dense_ratio\":%.2f,\"target_ms\":25,"
-      "\"agreement_steps\":%d,\"same_nbv\":%d,\"same_action\":%d}\n",
+      "\"agreement_steps\":%d,\"same_nbv\":%d,\"tied_nbv\":%d,\"same_action\":%d}\n",
       f.u.size(), cloud.size(), f.num_hits, Median(total), Median(cpu), Median(index), Median(rays),
       Median(gp), Median(scoring), Median(mapping), Median(dense_total),
-      Median(dense_total) / Median(total), steps, same_nbv, same_action);
+      Median(dense_total) / Median(total), steps, same_nbv, tied_nbv, same_action);
   return 0;
 }

@@ -246,9 +246,12 @@ TEST_F(RayGpisTest, LocalSolverPicksTheDenseNbvOnAtLeast95PercentOfSteps) {
         if (normals[i].cast<double>().dot(view) > 0.1) seen.push_back(all[i]);
       }
       const RayField a = local.Compute(seen), b = dense.Compute(seen);
+      ASSERT_GE(a.best, 0);
       ASSERT_GE(b.best, 0);
       ++steps;
-      same += a.best == b.best;
+      // The same direction, or one the dense GP scores equally (an exact tie, to 1e-6).
+      const auto ia = static_cast<size_t>(a.best), ib = static_cast<size_t>(b.best);
+      same += a.best == b.best || b.Score(ia) >= (1 - 1e-6) * b.Score(ib);
       if (a.best != b.best) {
         const double cos_ab = a.u[static_cast<size_t>(a.best)].dot(b.u[static_cast<size_t>(b.best)]);
         differences += " " + name + ": " + std::to_string(std::acos(std::min(1.0, cos_ab)) * 180 / M_PI) + " deg;";
