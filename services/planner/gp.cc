@@ -25,6 +25,7 @@ void ImplicitSurfaceGp::Fit(const std::vector<Eigen::Vector3d>& X, const GpKerne
   all_.resize(X.size());
   std::iota(all_.begin(), all_.end(), 0u);
   index_.reset();
+  dense_llt_ = Eigen::LLT<Eigen::MatrixXd>();
   if (UsesDense()) {
     Factor(all_, &dense_llt_);
   } else {
@@ -75,17 +76,20 @@ void ImplicitSurfaceGp::Solve(const std::vector<uint32_t>& S,
 }
 
 void ImplicitSurfaceGp::Variances(const Eigen::Vector3d& centre, const Eigen::Matrix3Xd& Q,
-                                  Eigen::VectorXd* variance) const {
+                                  Eigen::VectorXd* variance, int num_anchors) const {
   if (X_.empty() || kernel_ == nullptr) {
     variance->setOnes(Q.cols());
     return;
   }
-  if (UsesDense()) {
+  const int m = num_anchors > 0 ? num_anchors : options_.local_anchors();
+  if (UsesDense() || static_cast<size_t>(m) >= X_.size()) {
+    if (dense_llt_.rows() != static_cast<Eigen::Index>(X_.size())) {
+      Factor(all_, &dense_llt_);  // a local GP asked for every anchor: factor them once
+    }
     Solve(all_, dense_llt_, Q, variance);
     return;
   }
-  index_->KNearest(centre.cast<float>(), static_cast<size_t>(options_.local_anchors()), &local_,
-                   &local_d2_);
+  index_->KNearest(centre.cast<float>(), static_cast<size_t>(m), &local_, &local_d2_);
   Factor(local_, &local_llt_);
   Solve(local_, local_llt_, Q, variance);
 }

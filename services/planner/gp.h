@@ -58,9 +58,10 @@ class ImplicitSurfaceGp {
   void Fit(const std::vector<Eigen::Vector3d>& X, const GpKernel& kernel);
 
   // sigma^2 at every column of `Q` into `variance`. `centre` picks the local training set
-  // (LOCAL); DENSE ignores it. Without training points the variance is the prior, 1.
+  // (LOCAL): the `local_anchors` nearest it, or `num_anchors` when that is > 0; DENSE
+  // ignores both. Without training points the variance is the prior, 1.
   void Variances(const Eigen::Vector3d& centre, const Eigen::Matrix3Xd& Q,
-                 Eigen::VectorXd* variance) const;
+                 Eigen::VectorXd* variance, int num_anchors = 0) const;
 
   size_t num_training() const { return X_.size(); }
   double noise_variance() const { return options_.noise_variance(); }
@@ -80,7 +81,7 @@ class ImplicitSurfaceGp {
   std::vector<Eigen::Vector3f> X_f_;  // for the KD-tree
   std::unique_ptr<PointIndex> index_;
   std::vector<uint32_t> all_;
-  Eigen::LLT<Eigen::MatrixXd> dense_llt_;
+  mutable Eigen::LLT<Eigen::MatrixXd> dense_llt_;  // LOCAL: factored when first asked for
 
   // Scratch space of the local solver.
   mutable std::vector<uint32_t> local_;

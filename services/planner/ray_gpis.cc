@@ -360,12 +360,47 @@ RayField RayGpis::Compute(const std::vector<Eigen::Vector3f>& points_O) const {
     } else {
       f.eta[i] = 1.0;
     }
+  }
+  f.scoring_ms = MsSince(clock);
+
+  // --- A second pass over the best candidates (refine_candidates), then u* (equation 6).
+  clock = std::chrono::steady_clock::now();
+  std::vector<size_t> order;
+  for (size_t i = 0; i < n; ++i) {
+    if (f.kind[i] != RayField::kExcluded) order.push_back(i);
+  }
+  const size_t K = std::min(order.size(), static_cast<size_t>(options_.refine_candidates()));
+  if (K > 0 && options_.gp().solver() != config::GpOptions::DENSE) {
+    std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(K), order.end(),
+                      [&f](size_t a, size_t b) { return f.Score(a) > f.Score(b); });
+    for (size_t k = 0; k < K; ++k) {
+      const size_t i = order[k];
+      gp.Variances(f.Anchor(i), fields[i], &var, options_.refine_anchors());
+      if (options_.receptive_field()) {
+        ReceptiveField(options_, f.c, f.r_m, f.u[i], f.t0[i], &fields[i], &w);  // weights
+        f.U[i] = 0;
+        for (Eigen::Index s = 0; s < var.size(); ++s) f.U[i] += w[static_cast<size_t>(s)] * var[s];
+      } else {
+        f.U[i] = var[0];
+      }
+    }
+  }
+  // Refined scores are lower than first-pass ones (more anchors, less variance), so u* is
+  // chosen among the refined candidates alone; without a second pass, among all.
+  std::vector<size_t> pool;
+  if (K > 0 && options_.gp().solver() != config::GpOptions::DENSE) {
+    pool.assign(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(K));
+    std::sort(pool.begin(), pool.end());
+  } else {
+    pool = order;
+  }
+  for (size_t i : pool) {
     if (f.Score(i) > best_score) {  // ties: the lowest index
       best_score = f.Score(i);
       f.best = static_cast<int>(i);
     }
   }
-  f.scoring_ms = MsSince(clock);
+  f.gp_ms += MsSince(clock);
   return f;
 }
 
