@@ -5,6 +5,7 @@
 #include "services/planner/pb_nbv.h"
 #include "services/planner/random_strategy.h"
 #include "services/planner/volumetric_ig.h"
+#include "services/planner/ray_gpis_strategy.h"
 
 namespace aurora::planner {
 
@@ -19,10 +20,12 @@ Decision ScheduleStrategy::Plan(const PlanningInput& input) {
 }
 
 std::vector<std::string> StrategyNames() {
-  return {"x", "y", "z", "fixed", "random", "volumetric-ig", "pb-nbv", "oracle"};
+  return {"x", "y", "z", "fixed", "random", "volumetric-ig", "pb-nbv", "ray-gpis",
+          "ray-gpis-no-interp", "ray-gpis-no-rf", "ray-gpis-no-novelty", "oracle"};
 }
 
-std::unique_ptr<Strategy> MakeStrategy(const std::string& name) {
+std::unique_ptr<Strategy> MakeStrategy(const std::string& name,
+                                       const config::PlannerOptions& options) {
   using sim::Axis;
   if (name == "x") return std::make_unique<ScheduleStrategy>(name, std::vector{Axis::kNegX});
   if (name == "y") return std::make_unique<ScheduleStrategy>(name, std::vector{Axis::kNegY});
@@ -37,10 +40,18 @@ std::unique_ptr<Strategy> MakeStrategy(const std::string& name) {
   if (name == "random") return std::make_unique<RandomStrategy>();
   if (name == "volumetric-ig") return std::make_unique<VolumetricIgStrategy>();
   if (name == "pb-nbv") return std::make_unique<PbNbvStrategy>();
+  // Ray-GPIS and its ablations (Table 2(b)).
+  if (name == "ray-gpis" || name == "ray-gpis-no-interp" || name == "ray-gpis-no-rf" ||
+      name == "ray-gpis-no-novelty") {
+    config::RayGpisOptions o = options.ray_gpis();
+    if (name == "ray-gpis-no-interp") o.set_miss_interpolation(false);
+    if (name == "ray-gpis-no-rf") o.set_receptive_field(false);
+    if (name == "ray-gpis-no-novelty") o.set_novelty(false);
+    return std::make_unique<RayGpisStrategy>(name, o);
+  }
   std::string known;
   for (const std::string& n : StrategyNames()) known += (known.empty() ? "" : ", ") + n;
-  throw std::invalid_argument("unknown planner strategy '" + name + "' (built so far: " + known +
-                              "; ray-gpis and the active baselines come with the planner issue)");
+  throw std::invalid_argument("unknown planner strategy '" + name + "' (built so far: " + known + ")");
 }
 
 }  // namespace aurora::planner
