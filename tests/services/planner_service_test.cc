@@ -127,7 +127,7 @@ TEST_F(PlannerServiceTest, AnUnknownStrategyIsAConfigErrorListingTheBuiltOnes) {
     FAIL() << "no error";
   } catch (const config::ConfigError& e) {
     EXPECT_THAT(e.what(), ::testing::HasSubstr("field 'strategy': unknown planner strategy 'ray-gpis-2'"));
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("x, y, z, fixed, ray-gpis"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("x, y, z, fixed, random, volumetric-ig, pb-nbv, ray-gpis"));
   }
 }
 
