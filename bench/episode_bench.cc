@@ -30,12 +30,12 @@ struct EpisodeResult {
 };
 
 EpisodeResult RunEpisode(const std::string& config_dir, const std::string& object,
-                         const std::string& work_dir) {
+                         const std::string& work_dir, const std::string& planner) {
   aurora::eval::EpisodeSpec spec;
   spec.object = object;
   spec.config_dir = config_dir;
   spec.work_dir = work_dir;
-  spec.planner = aurora::config::LoadConfig<aurora::config::PlannerOptions>(config_dir + "/planner.pbtxt").strategy();
+  spec.planner = planner;
   const aurora::eval::EpisodeRecord rec = aurora::eval::RunInProcess(spec);
   EpisodeResult r;
   r.finished = rec.finished;
@@ -56,21 +56,30 @@ EpisodeResult RunEpisode(const std::string& config_dir, const std::string& objec
 int main(int argc, char** argv) {
   aurora::bus::KeepLargeBuffersInHeap();
   const std::string config_dir = AURORA_CONFIG_DIR_FOR_BENCH;
+  // aurora-bench-episode [--planner P] [OBJECT ...]: the fixed Z-X-Y-Z-X schedule by default
+  // (the table), every built-in object by default.
   std::vector<std::string> objects;
-  for (int i = 1; i < argc; ++i) objects.push_back(argv[i]);
+  std::string strategy = "fixed";
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--planner" && i + 1 < argc) {
+      strategy = argv[++i];
+    } else {
+      objects.push_back(argv[i]);
+    }
+  }
   if (objects.empty()) objects = aurora::mesh::KnownObjectNames();
   char tmpl[] = "/tmp/aurora_episode_XXXXXX";
   const std::string work = mkdtemp(tmpl);
   const auto planner = aurora::config::LoadConfig<aurora::config::PlannerOptions>(config_dir + "/planner.pbtxt");
   std::printf("in-process lockstep episodes, true poses, planner '%s', budget %.0f s, one core\n",
-              planner.strategy().c_str(), planner.budget_s());
+              strategy.c_str(), planner.budget_s());
   std::printf("%-13s %7s %8s %5s %7s %8s  %-17s %-17s %6s\n", "object", "wall s", "mesh s", "kf", "points",
               "tris", "PCD F@2/5/10", "Mesh F@2/5/10", "closed");
-  std::string json = "{\"bench\":\"episode\",\"planner\":\"" + planner.strategy() + "\",\"episodes\":{";
+  std::string json = "{\"bench\":\"episode\",\"planner\":\"" + strategy + "\",\"episodes\":{";
   double worst_wall = 0, worst_meshing_ms = 0;
   bool first = true;
   for (const std::string& object : objects) {
-    const EpisodeResult r = RunEpisode(config_dir, object, work);
+    const EpisodeResult r = RunEpisode(config_dir, object, work, strategy);
     worst_wall = std::max(worst_wall, r.wall_s);
     if (!r.finished) {
       std::printf("%-13s %7.1f  did not finish (no mesh)\n", object.c_str(), r.wall_s);
