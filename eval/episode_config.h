@@ -8,7 +8,7 @@ namespace aurora::eval {
 struct EpisodeSpec {
   std::string object = "cube";   // a built-in name or a mesh file
   double object_size_m = 0;      // 0: the object's own size
-  std::string planner = "fixed";
+  std::string planner = "ray-gpis";
   uint64_t seed = 1;
   double budget_s = 30;
   std::string config_dir;        // the shipped configs (lockstep pair, tracker, fusion, planner)
