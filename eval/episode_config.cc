@@ -69,7 +69,7 @@ void WriteEpisodeConfigs(const EpisodeSpec& spec, const std::string& dir, Episod
   // A loaded 2-core machine can take more than the shipped 2 s to answer a frame.
   hand.set_lockstep_timeout_s(std::max(hand.lockstep_timeout_s(), 20.0));
   if (multi) {
-    for (const char* s : {"camera", "tracker", "fusion", "planner"}) hand.add_lockstep_start_after(s);
+    for (const char* s : {"camera", "tracker", "fusion", "planner"}) hand.add_start_after(s);
   }
   Write(dir + "/hand.pbtxt", hand, "the shipped hand_lockstep.pbtxt");
   auto tracker = Load<config::TrackerOptions>(src, "tracker.pbtxt");

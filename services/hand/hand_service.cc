@@ -84,28 +84,34 @@ HandService::HandService(const config::HandOptions& options, const bus::ServiceC
   if (lockstep()) {
     context_.bus->Subscribe<aurora::object_pose_t>(
         channels::kObjectPose, [this](const aurora::object_pose_t& p) { OnPose(p); });
-    waiting_for_.insert(options_.lockstep_start_after().begin(), options_.lockstep_start_after().end());
-    if (waiting_for_.empty()) {
-      timer_ = context_.loop->AddOneShot(0.0, [this] { PublishFirstTick(); });
-    } else {
-      context_.bus->Subscribe<aurora::service_status_t>(
-          channels::kStatus, [this](const aurora::service_status_t& s) { OnStartHeartbeat(s); });
-      timer_ = context_.loop->AddOneShot(options_.lockstep_start_timeout_s(), [this] {
-        if (tick_ >= 0) return;
-        std::string missing;
-        for (const std::string& s : waiting_for_) missing += (missing.empty() ? "" : ", ") + s;
-        const std::string why = "lockstep: no heartbeat from " + missing + " within " +
-                                std::to_string(options_.lockstep_start_timeout_s()) +
-                                " s; starting the clock anyway";
-        context_.status->ReportError(why);
-        std::fprintf(stderr, "[hand] %s\n", why.c_str());
-        waiting_for_.clear();
-        PublishFirstTick();
-      });
-    }
   } else {
     context_.bus->Subscribe<aurora::service_status_t>(
         channels::kStatus, [this](const aurora::service_status_t& s) { OnHeartbeat(s); });
+  }
+  waiting_for_.insert(options_.start_after().begin(), options_.start_after().end());
+  if (waiting_for_.empty()) {
+    StartClock();
+  } else {
+    context_.bus->Subscribe<aurora::service_status_t>(
+        channels::kStatus, [this](const aurora::service_status_t& s) { OnStartHeartbeat(s); });
+    timer_ = context_.loop->AddOneShot(options_.start_timeout_s(), [this] {
+      if (waiting_for_.empty()) return;
+      std::string missing;
+      for (const std::string& s : waiting_for_) missing += (missing.empty() ? "" : ", ") + s;
+      const std::string why = "no heartbeat from " + missing + " within " +
+                              std::to_string(options_.start_timeout_s()) + " s; starting anyway";
+      context_.status->ReportError(why);
+      std::fprintf(stderr, "[hand] %s\n", why.c_str());
+      waiting_for_.clear();
+      StartClock();
+    });
+  }
+}
+
+void HandService::StartClock() {
+  if (lockstep()) {
+    timer_ = context_.loop->AddOneShot(0.0, [this] { PublishFirstTick(); });
+  } else {
     timer_ = context_.loop->AddPeriodic(period_s_, [this] { RealTimeTick(); });
   }
 }
@@ -208,11 +214,11 @@ void HandService::PublishFirstTick() {
 }
 
 void HandService::OnStartHeartbeat(const aurora::service_status_t& msg) {
-  if (tick_ >= 0 || waiting_for_.empty()) return;
+  if (waiting_for_.empty()) return;
   waiting_for_.erase(msg.service);
   if (!waiting_for_.empty()) return;
   context_.loop->Cancel(timer_);
-  PublishFirstTick();
+  StartClock();
 }
 
 void HandService::OnPose(const aurora::object_pose_t& msg) {

@@ -70,6 +70,7 @@ class HandService {
   // LOCKSTEP.
   void PublishFirstTick();
   void OnStartHeartbeat(const aurora::service_status_t& msg);
+  void StartClock();  // the first lockstep tick, or the real-time control timer
   void MaybeAdvanceLockstep();
   void OnLockstepTimeout();
   void ArmLockstepTimeout();
@@ -93,7 +94,7 @@ class HandService {
   int64_t tick_ = -1;
   bool acked_ = false;    // the last published tick was consumed (or given up)
   bool pending_ = false;  // a command or e-stop event since the last published tick
-  std::set<std::string> waiting_for_;  // lockstep_start_after services not heard from yet
+  std::set<std::string> waiting_for_;  // start_after services not heard from yet
 
   int64_t& commands_received_;
   int64_t& commands_accepted_;
