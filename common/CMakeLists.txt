@@ -8,6 +8,7 @@ add_library(aurora_common STATIC
   bus/status_reporter.cc
   config/config_loader.cc
   config/rig_calibration.cc
+  geometry/point_index.cc
   geometry/pose.cc
 )
 target_include_directories(aurora_common PUBLIC ${CMAKE_SOURCE_DIR})

@@ -21,11 +21,7 @@ namespace {
 
 template <class Message>
 bool Decode(const void* data, int size, Message* out) {
-  try {
-    return out->decode(data, 0, size) == size;
-  } catch (const std::exception&) {  // a garbage array length
-    return false;
-  }
+  return bus::DecodeMessage(data, size, out).empty();
 }
 
 double Median(std::vector<double> v) {

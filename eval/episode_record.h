@@ -72,6 +72,7 @@ class EpisodeRecorder {
 
   void OnHandState(int64_t utime);
   void OnFrame() { ++record_.frames_published; }
+  void OnFrames(int64_t count) { record_.frames_published += count; }
   void OnPose(bool is_keyframe, float processing_ms);
   void OnCloud(const aurora::point_cloud_t& cloud);
   void OnPlan(const aurora::plan_record_t& plan);

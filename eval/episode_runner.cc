@@ -47,7 +47,7 @@ EpisodeRecord RunInProcess(const EpisodeSpec& spec, double wall_limit_s) {
       },
       wall_limit_s);
   if (rollouts && rollouts->in_child()) rollouts->ChildGiveUp();  // never back into the caller
-  for (int i = 0; i < camera.status.CounterValue("frames_published"); ++i) recorder.OnFrame();
+  recorder.OnFrames(camera.status.CounterValue("frames_published"));
   EpisodeRecord r = recorder.Finish();
   r.finished = finished;
   r.wall_s = bus::MonotonicSeconds() - t0;

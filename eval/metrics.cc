@@ -1,45 +1,22 @@
 #include "eval/metrics.h"
 
-#include <nanoflann.hpp>
-
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
+#include "common/geometry/point_index.h"
 #include "common/mesh/surface_sampling.h"
 
 namespace aurora::eval {
-namespace {
-
-// nanoflann's view of a point vector.
-struct PointSet {
-  const std::vector<Eigen::Vector3f>* points;
-  size_t kdtree_get_point_count() const { return points->size(); }
-  float kdtree_get_pt(size_t i, size_t dim) const { return (*points)[i][static_cast<int>(dim)]; }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const {
-    return false;
-  }
-};
-
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PointSet>,
-                                                   PointSet, 3, size_t>;
-
-}  // namespace
 
 std::vector<double> NearestDistances(const std::vector<Eigen::Vector3f>& query,
                                      const std::vector<Eigen::Vector3f>& reference) {
   std::vector<double> out(query.size(), std::numeric_limits<double>::infinity());
   if (reference.empty()) return out;
-  const PointSet set{&reference};
-  KdTree tree(3, set, nanoflann::KDTreeSingleIndexAdaptorParams(10));
-  tree.buildIndex();
+  const geometry::PointIndex index(&reference);
   for (size_t i = 0; i < query.size(); ++i) {
-    size_t index = 0;
-    float d2 = 0;
-    nanoflann::KNNResultSet<float, size_t> result(1);
-    result.init(&index, &d2);
-    tree.findNeighbors(result, query[i].data(), nanoflann::SearchParams());
-    out[i] = std::sqrt(static_cast<double>(d2));
+    out[i] = std::sqrt(static_cast<double>(index.NearestSquaredDistance(query[i])));
   }
   return out;
 }

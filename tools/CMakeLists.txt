@@ -15,14 +15,14 @@ install(TARGETS aurora-teleop RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_library(aurora_session_launcher STATIC session_launcher.cc)
 target_include_directories(aurora_session_launcher PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(aurora_session_launcher PRIVATE AURORA_PROCMAN_DIR="${PROJECT_SOURCE_DIR}/procman")
 aurora_warnings(aurora_session_launcher)
 
 foreach(tool run replay)
   add_executable(aurora-${tool} ${tool}.cc)
   target_link_libraries(aurora-${tool} PRIVATE aurora_eval aurora_session_launcher)
   target_compile_definitions(aurora-${tool} PRIVATE
-    AURORA_CONFIG_DIR_FOR_TOOLS="${AURORA_CONFIG_DIR}"
-    AURORA_PROCMAN_DIR_FOR_TOOLS="${PROJECT_SOURCE_DIR}/procman")
+    AURORA_CONFIG_DIR_FOR_TOOLS="${AURORA_CONFIG_DIR}")
   aurora_warnings(aurora-${tool})
 endforeach()
 

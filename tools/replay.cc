@@ -51,18 +51,9 @@ int Usage(const char* why) {
   return 2;
 }
 
-bool Exists(const std::string& path) {
-  struct stat st {};
-  return stat(path.c_str(), &st) == 0;
-}
-
 template <class Message>
 bool Decode(const std::vector<uint8_t>& data, Message* out) {
-  try {
-    return out->decode(data.data(), 0, static_cast<int>(data.size())) == static_cast<int>(data.size());
-  } catch (const std::exception&) {
-    return false;
-  }
+  return aurora::bus::DecodeMessage(data.data(), static_cast<int>(data.size()), out).empty();
 }
 
 // What the pipeline produced: the messages compared.
@@ -216,11 +207,7 @@ Outputs ReplayMultiProcess(const std::string& log, const std::string& config_dir
   probe.Subscribe<aurora::point_cloud_t>(channels::kFusedCloud, [&](const aurora::point_cloud_t&) { ++clouds; });
   probe.Subscribe<aurora::mesh_t>(channels::kMesh, [&](const aurora::mesh_t&) { have_mesh = true; });
   loop.AddPeriodic(0.1, [] {});
-  tools::SessionLauncher session(AURORA_PROCMAN_DIR_FOR_TOOLS "/sim.pmd", "start-replay", out + "/run",
-                                 {{"AURORA_BIN", tools::ExecutableDir()},
-                                  {"AURORA_CONFIG_DIR", config_dir},
-                                  {"AURORA_LCM_URL", url}},
-                                 out + "/launcher.log");
+  tools::SessionLauncher session("start-replay", out, config_dir, url);
   const bool listening = loop.RunUntil(
       [&] { return (up.count("tracker") && up.count("fusion") && up.count("planner")) || !session.Running(); }, 60);
   if (!listening || !session.Running()) {
@@ -315,7 +302,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "aurora-replay: cannot write to the out dir '%s'\n", out.c_str());
     return 2;
   }
-  if (!in_process && Exists(out + "/run")) {
+  if (!in_process && aurora::tools::PathExists(out + "/run")) {
     std::fprintf(stderr, "aurora-replay: '%s/run' holds an earlier replay; choose another --out or remove it\n",
                  out.c_str());
     return 2;

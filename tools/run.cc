@@ -50,11 +50,6 @@ int Usage(const char* why) {
   return 2;
 }
 
-bool Exists(const std::string& path) {
-  struct stat st {};
-  return stat(path.c_str(), &st) == 0;
-}
-
 // The multi-process episode: returns the record read back from the session's log.
 aurora::eval::EpisodeRecord RunMultiProcess(const std::string& out,
                                             double wall_limit_s, std::string* log) {
@@ -72,11 +67,7 @@ aurora::eval::EpisodeRecord RunMultiProcess(const std::string& out,
     std::printf("  plan step %d: %s (%.1f ms)\n", p.step, eval::ActionName(p.chosen_action), p.total_ms);
     std::fflush(stdout);
   });
-  tools::SessionLauncher session(AURORA_PROCMAN_DIR_FOR_TOOLS "/sim.pmd", "start-sim", out + "/run",
-                                 {{"AURORA_BIN", tools::ExecutableDir()},
-                                  {"AURORA_CONFIG_DIR", config_dir},
-                                  {"AURORA_LCM_URL", url}},
-                                 out + "/launcher.log");
+  tools::SessionLauncher session("start-sim", out, config_dir, url);
   loop.AddPeriodic(0.1, [] {});  // wake up to look at the launcher
   bool launcher_died = false;
   loop.RunUntil([&] { return have_mesh || (launcher_died = !session.Running()); }, wall_limit_s);
@@ -190,7 +181,7 @@ int main(int argc, char** argv) {
   if ((spec.rollouts || spec.planner == "oracle") && !in_process) {
     return Usage("rollouts (--rollouts, --planner oracle) need --in-process: they fork the one-process episode");
   }
-  if (!in_process && Exists(out + "/run")) {
+  if (!in_process && aurora::tools::PathExists(out + "/run")) {
     std::fprintf(stderr, "aurora-run: '%s/run' holds an earlier recorded run; choose another --out or remove it\n",
                  out.c_str());
     return 2;

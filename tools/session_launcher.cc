@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -10,16 +11,24 @@
 
 namespace aurora::tools {
 
-SessionLauncher::SessionLauncher(const std::string& pmd, const std::string& script,
-                                 const std::string& run_dir,
-                                 const std::map<std::string, std::string>& vars,
-                                 const std::string& launcher_log) {
-  const std::string launcher = pmd.substr(0, pmd.rfind('/') + 1) + "aurora-launch";
-  std::vector<std::string> args = {"python3", launcher, pmd, "--script", script, "--run-dir", run_dir, "--quiet"};
-  for (const auto& [name, value] : vars) {
-    args.push_back("--var");
-    args.push_back(name + "=" + value);
-  }
+SessionLauncher::SessionLauncher(const std::string& script, const std::string& out_dir,
+                                 const std::string& config_dir, const std::string& lcm_url) {
+  const std::string procman = AURORA_PROCMAN_DIR;
+  const std::string launcher_log = out_dir + "/launcher.log";
+  std::vector<std::string> args = {"python3",
+                                   procman + "/aurora-launch",
+                                   procman + "/sim.pmd",
+                                   "--script",
+                                   script,
+                                   "--run-dir",
+                                   out_dir + "/run",
+                                   "--quiet",
+                                   "--var",
+                                   "AURORA_BIN=" + ExecutableDir(),
+                                   "--var",
+                                   "AURORA_CONFIG_DIR=" + config_dir,
+                                   "--var",
+                                   "AURORA_LCM_URL=" + lcm_url};
   const int log_fd = open(launcher_log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (log_fd < 0) throw std::runtime_error(launcher_log + ": cannot write the launcher's log");
   pid_ = fork();
@@ -57,6 +66,11 @@ int SessionLauncher::Stop() {
   waitpid(pid_, &status, 0);
   exit_status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return exit_status_;
+}
+
+bool PathExists(const std::string& path) {
+  struct stat st {};
+  return stat(path.c_str(), &st) == 0;
 }
 
 std::string ExecutableDir() {

@@ -2,20 +2,20 @@
 
 #include <sys/types.h>
 
-#include <map>
 #include <string>
 
 namespace aurora::tools {
 
-// A procman session started through procman/aurora-launch (its run folder holds the
-// session's lcm-logger log, one log per command and a copy of the configs).
+// A session of procman/sim.pmd started through procman/aurora-launch, with this
+// executable's folder as AURORA_BIN. Its run folder `out_dir`/run (must not exist) holds the
+// session's lcm-logger log, one log per command and a copy of the configs; the launcher's
+// own output goes to `out_dir`/launcher.log.
 class SessionLauncher {
  public:
-  // Starts `script` of `pmd` with the run folder `run_dir` (must not exist) and the given
-  // --var values; the launcher's own output goes to `launcher_log`.
+  // Starts `script` with the configs in `config_dir` on `lcm_url`.
   // @throws std::runtime_error when it cannot be started.
-  SessionLauncher(const std::string& pmd, const std::string& script, const std::string& run_dir,
-                  const std::map<std::string, std::string>& vars, const std::string& launcher_log);
+  SessionLauncher(const std::string& script, const std::string& out_dir, const std::string& config_dir,
+                  const std::string& lcm_url);
   ~SessionLauncher();  // stops the session if still running
 
   // False once the launcher has exited (then exit_status() is its status).
@@ -31,6 +31,8 @@ class SessionLauncher {
 
 // The folder of the running executable (where the other aurora-* binaries are).
 std::string ExecutableDir();
+
+bool PathExists(const std::string& path);
 
 // A multicast URL of its own for one run, on loopback (ttl=0), port from the pid.
 std::string PrivateLcmUrl();

@@ -72,9 +72,6 @@ class Bus {
   void OnDecodeFailure(Subscription* sub, const std::string& why, int size);
   void OnHandlerException(const Subscription& sub, const std::string& what);
 
-  // Decodes an lcm-gen message; "" on success, else the reason.
-  template <class Message>
-  static std::string Decode(const void* data, int size, Message* out);
 
   lcm::LCM* lcm_;
   BusOptions options_;
@@ -87,8 +84,10 @@ class Bus {
 // Reads the 8-byte fingerprint an lcm-gen message starts with (big-endian).
 int64_t ReadFingerprint(const void* data, int size);
 
+// Decodes an lcm-gen message strictly (fingerprint, length, no trailing bytes); "" on
+// success, else the reason. For subscriptions and for readers of recorded logs.
 template <class Message>
-std::string Bus::Decode(const void* data, int size, Message* out) {
+std::string DecodeMessage(const void* data, int size, Message* out) {
   if (size < 8) return "truncated: " + std::to_string(size) + " bytes, no fingerprint";
   const int64_t fingerprint = ReadFingerprint(data, size);
   if (fingerprint != Message::getHash()) return "wrong type or garbage (fingerprint mismatch)";
@@ -112,7 +111,7 @@ void Bus::Subscribe(const std::string& channel, std::function<void(const Message
   sub->type_name = Message::getTypeName();
   sub->decode_and_handle = [handler = std::move(handler)](const void* data, int size) {
     Message msg;
-    std::string why = Decode(data, size, &msg);
+    std::string why = DecodeMessage(data, size, &msg);
     if (why.empty()) handler(msg);
     return why;
   };

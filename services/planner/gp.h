@@ -7,10 +7,12 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
-#include "services/planner/point_index.h"
+#include "common/geometry/point_index.h"
 #include "services/planner/proto/planner_options.pb.h"
 
 namespace aurora::planner {
+
+using geometry::PointIndex;
 
 // The covariance k(x, x') of the implicit-surface GP (paper, Appendix B, equation A.11),
 // normalised to unit prior variance k(x, x) = 1 so that the variance is scale-free.

@@ -8,7 +8,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "services/planner/gp.h"
-#include "services/planner/point_index.h"
+#include "common/geometry/point_index.h"
 
 namespace aurora::planner {
 namespace {

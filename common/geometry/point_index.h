@@ -6,10 +6,10 @@
 
 #include <Eigen/Core>
 
-namespace aurora::planner {
+namespace aurora::geometry {
 
-// A KD-tree (nanoflann) over a point set, for the planner's nearest-neighbour queries. The
-// points must outlive the index and stay unchanged.
+// A KD-tree (nanoflann) over a point set: the planner's and the metrics' nearest-neighbour
+// queries. The points must outlive the index and stay unchanged.
 class PointIndex {
  public:
   explicit PointIndex(const std::vector<Eigen::Vector3f>* points);
@@ -21,6 +21,8 @@ class PointIndex {
 
   // Distance from `q` to the nearest point; infinity for an empty set.
   float NearestDistance(const Eigen::Vector3f& q) const;
+  // Its square, as the tree computes it (infinity for an empty set).
+  float NearestSquaredDistance(const Eigen::Vector3f& q) const;
   // min(that distance, `cap`): the search prunes everything beyond `cap`, so far queries are
   // cheap. Exact whenever the result is below `cap`.
   float NearestDistanceCapped(const Eigen::Vector3f& q, float cap) const;
@@ -36,4 +38,4 @@ class PointIndex {
   std::unique_ptr<Tree> tree_;
 };
 
-}  // namespace aurora::planner
+}  // namespace aurora::geometry

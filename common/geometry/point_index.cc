@@ -1,4 +1,4 @@
-#include "services/planner/point_index.h"
+#include "common/geometry/point_index.h"
 
 #include <nanoflann.hpp>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <limits>
 
-namespace aurora::planner {
+namespace aurora::geometry {
 namespace {
 
 // nanoflann's view of a point vector.
@@ -57,14 +57,18 @@ PointIndex::PointIndex(const std::vector<Eigen::Vector3f>* points)
 
 PointIndex::~PointIndex() = default;
 
-float PointIndex::NearestDistance(const Eigen::Vector3f& q) const {
+float PointIndex::NearestSquaredDistance(const Eigen::Vector3f& q) const {
   if (points_->empty()) return std::numeric_limits<float>::infinity();
   uint32_t index = 0;
   float d2 = 0;
   nanoflann::KNNResultSet<float, uint32_t> result(1);
   result.init(&index, &d2);
   tree_->index.findNeighbors(result, q.data(), nanoflann::SearchParams());
-  return std::sqrt(d2);
+  return d2;
+}
+
+float PointIndex::NearestDistance(const Eigen::Vector3f& q) const {
+  return std::sqrt(NearestSquaredDistance(q));
 }
 
 float PointIndex::NearestDistanceCapped(const Eigen::Vector3f& q, float cap) const {
@@ -87,4 +91,4 @@ void PointIndex::KNearest(const Eigen::Vector3f& q, size_t k, std::vector<uint32
   squared_distances->resize(result.size());
 }
 
-}  // namespace aurora::planner
+}  // namespace aurora::geometry
