@@ -26,6 +26,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(AuroraWarnings)
 include(AuroraLcm)
 include(AuroraProto)
+include(AuroraCore)
 include(GNUInstallDirs)
 
 find_package(PkgConfig REQUIRED)
@@ -75,11 +76,13 @@ if(AURORA_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
+aurora_check_core_libraries()
+
 install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/aurora/config)
 install(DIRECTORY procman/ DESTINATION ${CMAKE_INSTALL_DATADIR}/aurora/procman
         USE_SOURCE_PERMISSIONS PATTERN "__pycache__" EXCLUDE)
 install(DIRECTORY lcmtypes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/aurora/lcmtypes)
-install(DIRECTORY ${CMAKE_BINARY_DIR}/gen/aurora DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY ${CMAKE_BINARY_DIR}/gen/lcm/aurora DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 if(TARGET aurora_lcmtypes_jar)
   install(FILES ${AURORA_LCMTYPES_JAR} DESTINATION ${CMAKE_INSTALL_DATADIR}/java)
 endif()

@@ -10,11 +10,11 @@
 
 #include "common/bus/allocator_tuning.h"
 #include "common/bus/bus.h"
-#include "common/bus/clock.h"
+#include "common/clock/clock.h"
 #include "common/bus/event_loop.h"
 #include "common/config/rig_calibration.h"
 #include "services/camera/camera_service.h"
-#include "services/camera/test_pattern_source.h"
+#include "services/camera/core/test_pattern_source.h"
 
 namespace {
 
@@ -31,7 +31,7 @@ struct Figures {
 };
 
 Figures Measure(const aurora::config::Rig& rig, int frames) {
-  using aurora::bus::MonotonicSeconds;
+  using aurora::clock::MonotonicSeconds;
   aurora::camera::TestPatternSource source(rig.camera);
   lcm::LCM lcm("memq://");
   aurora::bus::Bus bus(&lcm, aurora::bus::BusOptions{"bench", 5, 1000});

@@ -8,14 +8,14 @@
 
 #include "common/sim/sim_scene.h"
 #include "common/bus/allocator_tuning.h"
-#include "common/bus/clock.h"
+#include "common/clock/clock.h"
 #include "common/config/rig_calibration.h"
 #include "common/mesh/object_library.h"
 #include "common/sim/hand_model.h"
 #include "services/camera/camera_service.h"
-#include "services/camera/sim_renderer.h"
-#include "services/camera/sim_source.h"
-#include "services/hand/hand_backend.h"
+#include "services/camera/core/sim_renderer.h"
+#include "services/camera/core/sim_source.h"
+#include "services/hand/core/hand_backend.h"
 #include "common/config/config_loader.h"
 
 namespace {
@@ -31,7 +31,7 @@ struct Result {
 };
 
 Result Measure(const aurora::config::Rig& rig, const std::string& object_name, int frames) {
-  using aurora::bus::MonotonicSeconds;
+  using aurora::clock::MonotonicSeconds;
   const aurora::mesh::ObjectModel object = aurora::mesh::MakeObject(object_name);
   const aurora::sim::HandModel hand(aurora::sim::BoundingRadius(object.mesh));
   aurora::config::SimCameraOptions options;
@@ -109,9 +109,9 @@ int main() {
   const double dt = 1.0 / hand_options.control_rate_hz();
   constexpr int kTicks = 3000;
   backend->StartSegment(aurora::sim::Axis::kPosZ, kTicks * dt + 1);
-  const double t0 = aurora::bus::MonotonicSeconds();
+  const double t0 = aurora::clock::MonotonicSeconds();
   for (int i = 0; i < kTicks; ++i) backend->Step(dt);
-  const double tick_us = 1e6 * (aurora::bus::MonotonicSeconds() - t0) / kTicks;
+  const double tick_us = 1e6 * (aurora::clock::MonotonicSeconds() - t0) / kTicks;
   std::printf("sim hand: %.1f us per control tick -> %.0f ticks/s (rig rate %.0f Hz)\n", tick_us,
               1e6 / tick_us, hand_options.control_rate_hz());
   char tail[300];

@@ -7,14 +7,14 @@
 #include <vector>
 
 #include "common/bus/allocator_tuning.h"
-#include "common/bus/clock.h"
+#include "common/clock/clock.h"
 #include "common/config/config_loader.h"
 #include "common/config/rig_calibration.h"
 #include "common/mesh/object_library.h"
 #include "common/sim/hand_model.h"
 #include "common/sim/sim_scene.h"
-#include "services/camera/sim_renderer.h"
-#include "services/fusion/fusion.h"
+#include "services/camera/core/sim_renderer.h"
+#include "services/fusion/core/fusion.h"
 #include "services/fusion/fusion_service.h"
 
 namespace {
@@ -27,7 +27,7 @@ double Median(std::vector<double> v) {
 }  // namespace
 
 int main() {
-  using aurora::bus::MonotonicSeconds;
+  using aurora::clock::MonotonicSeconds;
   aurora::bus::KeepLargeBuffersInHeap();
   const std::string dir = AURORA_CONFIG_DIR_FOR_BENCH;
   const aurora::config::Rig rig = aurora::config::LoadRig(dir + "/rig_calibration.pbtxt");
@@ -67,7 +67,7 @@ int main() {
       const double t0 = MonotonicSeconds();
       fusion.Integrate(kf);
       const double t1 = MonotonicSeconds();
-      const auto msg = aurora::fusion::ToLcm(fusion.Cloud(), k, k, k + 1, k);
+      const auto msg = aurora::fusion::ToLcm(fusion.Cloud(), k, k, k + 1, k, k + 1);
       const double t2 = MonotonicSeconds();
       integrate.push_back(1e3 * (t1 - t0));
       wire.push_back(1e3 * (t2 - t1));

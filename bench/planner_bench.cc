@@ -17,9 +17,9 @@
 #include "common/mesh/object_library.h"
 #include "common/mesh/surface_sampling.h"
 #include "common/sim/hand_model.h"
-#include "services/planner/nbv_to_action.h"
+#include "services/planner/core/nbv_to_action.h"
 #include "services/planner/proto/planner_options.pb.h"
-#include "services/planner/ray_gpis.h"
+#include "services/planner/core/ray_gpis.h"
 
 namespace {
 

@@ -16,7 +16,7 @@
 #include "common/bus/allocator_tuning.h"
 #include "common/bus/bus.h"
 #include "common/bus/channels.h"
-#include "common/bus/clock.h"
+#include "common/clock/clock.h"
 #include "common/bus/event_loop.h"
 #include "common/bus/service_host.h"
 #include "common/config/config_loader.h"
@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   std::vector<std::pair<int64_t, double>> arrivals;
   int64_t poses = 0;
   probe.Subscribe<aurora::rgbd_frame_t>(aurora::channels::kRgbd, [&](const aurora::rgbd_frame_t& f) {
-    arrivals.emplace_back(f.seq, aurora::bus::MonotonicSeconds());
+    arrivals.emplace_back(f.seq, aurora::clock::MonotonicSeconds());
   });
   probe.Subscribe<aurora::object_pose_t>(aurora::channels::kObjectPose,
                                          [&](const aurora::object_pose_t&) { ++poses; });

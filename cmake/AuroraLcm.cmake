@@ -2,7 +2,8 @@
 
 # aurora_lcm_cpp(TARGET files...): an INTERFACE target whose include path has <aurora/*.hpp>.
 function(aurora_lcm_cpp target)
-  set(out_dir ${CMAKE_BINARY_DIR}/gen)
+  # A folder of its own, so that only targets linking the types can include them.
+  set(out_dir ${CMAKE_BINARY_DIR}/gen/lcm)
   set(headers)
   foreach(lcm_file ${ARGN})
     get_filename_component(stem ${lcm_file} NAME_WE)          # aurora_pose_t

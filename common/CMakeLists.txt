@@ -1,41 +1,47 @@
-# The library shared by every service: bus, event loop, status, config loading, geometry.
-add_library(aurora_common STATIC
+# Shared libraries. Core (no bus, cmake/AuroraCore.cmake): base (config, geometry, clock),
+# mesh, sim, image. With the bus: wire (ToLcm / FromLcm of shared types), bus (typed pub/sub,
+# event loop, status, service main).
+
+aurora_core_library(aurora_base
+  SOURCES config/config_loader.cc config/rig_calibration.cc geometry/point_index.cc
+          geometry/pose.cc
+  LIBS aurora_proto Eigen3::Eigen)
+
+
+# Meshes: the object library, mesh I/O (Assimp), sampling.
+file(GLOB AURORA_MESH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mesh/*.cc)
+aurora_core_library(aurora_mesh SOURCES ${AURORA_MESH_SOURCES} LIBS Eigen3::Eigen)
+target_link_libraries(aurora_mesh PRIVATE assimp::assimp)
+
+# Simulation models shared by the sim camera and the sim hand (hand geometry, motion).
+file(GLOB AURORA_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cc)
+aurora_core_library(aurora_sim SOURCES ${AURORA_SIM_SOURCES}
+                    LIBS aurora_base aurora_mesh aurora_proto Eigen3::Eigen)
+
+# Images: PNG (libpng) and JPEG (libjpeg-turbo), in memory and as files.
+aurora_core_library(aurora_image SOURCES image/png.cc image/jpeg.cc)
+target_link_libraries(aurora_image PRIVATE PNG::PNG ZLIB::ZLIB PkgConfig::TURBOJPEG)
+
+# The wire layer: pure conversions between core types and the lcm-gen types.
+add_library(aurora_wire STATIC wire/image_wire.cc wire/pose_wire.cc)
+target_include_directories(aurora_wire PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(aurora_wire PUBLIC aurora_lcmtypes aurora_image aurora_sim Eigen3::Eigen)
+aurora_warnings(aurora_wire)
+
+# The bus: typed pub/sub over LCM, the event loop, status and heartbeats, the service main.
+add_library(aurora_bus STATIC
   bus/allocator_tuning.cc
   bus/bus.cc
   bus/event_loop.cc
   bus/lcm_url.cc
   bus/service_main.cc
   bus/status_reporter.cc
-  config/config_loader.cc
-  config/rig_calibration.cc
-  geometry/point_index.cc
-  geometry/pose.cc
 )
-target_include_directories(aurora_common PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(aurora_common PUBLIC aurora_lcmtypes aurora_proto Eigen3::Eigen
-                      PkgConfig::LCM Threads::Threads)
-target_compile_definitions(aurora_common PRIVATE
-  AURORA_SOURCE_CONFIG_DIR="${AURORA_CONFIG_DIR}")
-aurora_warnings(aurora_common)
+target_include_directories(aurora_bus PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(aurora_bus PUBLIC aurora_lcmtypes aurora_base PkgConfig::LCM Threads::Threads)
+target_compile_definitions(aurora_bus PRIVATE AURORA_SOURCE_CONFIG_DIR="${AURORA_CONFIG_DIR}")
+aurora_warnings(aurora_bus)
 
-# Meshes: the object library, mesh I/O (Assimp), sampling, solid textures. No bus.
-file(GLOB AURORA_MESH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mesh/*.cc)
-add_library(aurora_mesh STATIC ${AURORA_MESH_SOURCES})
-target_include_directories(aurora_mesh PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(aurora_mesh PUBLIC Eigen3::Eigen PRIVATE assimp::assimp)
-aurora_warnings(aurora_mesh)
-
-# Simulation models shared by the sim camera and the sim hand (hand geometry, motion).
-file(GLOB AURORA_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cc)
-add_library(aurora_sim STATIC ${AURORA_SIM_SOURCES})
-target_include_directories(aurora_sim PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(aurora_sim PUBLIC aurora_common aurora_mesh aurora_proto Eigen3::Eigen)
-aurora_warnings(aurora_sim)
-
-# Image codecs (PNG via libpng, JPEG via libjpeg-turbo) and their wire conversions.
-file(GLOB AURORA_IMAGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/image/*.cc)
-add_library(aurora_image STATIC ${AURORA_IMAGE_SOURCES})
-target_include_directories(aurora_image PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(aurora_image PUBLIC aurora_lcmtypes PRIVATE PNG::PNG ZLIB::ZLIB
-                      PkgConfig::TURBOJPEG)
-aurora_warnings(aurora_image)
+# What a service adapter, a tool or a test on the bus links.
+add_library(aurora_common INTERFACE)
+target_link_libraries(aurora_common INTERFACE aurora_bus aurora_wire aurora_base)

@@ -3,7 +3,7 @@
 #include <cstdint>
 #include <string>
 
-#include "common/image/codecs.h"
+#include "common/image/image.h"
 
 namespace aurora::eval {
 

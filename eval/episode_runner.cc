@@ -4,7 +4,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
-#include "common/bus/clock.h"
+#include "common/clock/clock.h"
 #include "common/bus/service_host.h"
 #include "common/sim/sim_scene.h"
 #include "eval/rollouts.h"
@@ -23,7 +23,7 @@ EpisodeRecord RunInProcess(const EpisodeSpec& spec, double wall_limit_s) {
   WriteEpisodeConfigs(spec, dir, EpisodeMode::kInProcess);
   const mesh::ObjectModel truth = sim::LoadSimScene(dir + "/sim_scene.pbtxt").object;
 
-  const double t0 = bus::MonotonicSeconds();
+  const double t0 = clock::MonotonicSeconds();
   lcm::LCM lcm("memq://");
   bus::EventLoop loop(&lcm);
   // Consumers before producers, as in procman/sim.pmd.
@@ -50,7 +50,7 @@ EpisodeRecord RunInProcess(const EpisodeSpec& spec, double wall_limit_s) {
   recorder.OnFrames(camera.status.CounterValue("frames_published"));
   EpisodeRecord r = recorder.Finish();
   r.finished = finished;
-  r.wall_s = bus::MonotonicSeconds() - t0;
+  r.wall_s = clock::MonotonicSeconds() - t0;
   r.truth = truth;
   if (rollouts) r.rollouts = rollouts->steps();
   return r;

@@ -1,4 +1,5 @@
 #include "eval/mesh_render.h"
+#include "common/image/png.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>

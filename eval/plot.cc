@@ -1,4 +1,5 @@
 #include "eval/plot.h"
+#include "common/image/png.h"
 
 #include <algorithm>
 #include <cmath>

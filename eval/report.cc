@@ -16,6 +16,18 @@
 namespace aurora::eval {
 namespace {
 
+const char* FallbackName(int8_t fallback) {
+  switch (fallback) {
+    case aurora::plan_record_t::FALLBACK_NONE:
+      return "none";
+    case aurora::plan_record_t::FALLBACK_POSE_TIMEOUT:
+      return "pose_timeout";
+    case aurora::plan_record_t::FALLBACK_FUSION_TIMEOUT:
+      return "fusion_timeout";
+  }
+  return "unknown";
+}
+
 std::string Json(const std::vector<FScore>& f) {
   char b[128];
   std::snprintf(b, sizeof(b), "{\"2mm\": %.4f, \"5mm\": %.4f, \"10mm\": %.4f}", f[0].f, f[1].f, f[2].f);
@@ -113,6 +125,8 @@ void WriteReport(const std::string& dir, const ReportInfo& info, const EpisodeRe
       steps << (a ? ", " : "") << "\"" << ActionName(p.action[a]) << "\": " << Num(p.score[a]);
     }
     steps << "}, \"planning_ms\": " << Num(p.total_ms) << ", \"cloud_points\": " << p.cloud_points;
+    steps << ", \"keyframes_wanted\": " << p.keyframes_wanted << ", \"keyframes_used\": "
+          << p.keyframes_used << ", \"fallback\": \"" << FallbackName(p.fallback) << "\"";
     if (p.num_directions > 0) {
       steps << ", \"q95\": " << Num(p.u_q95) << ", \"hits\": " << p.num_hits << ", \"misses\": " << p.num_misses
             << ", \"interpolated\": " << p.num_interpolated;
@@ -183,6 +197,13 @@ void WriteReport(const std::string& dir, const ReportInfo& info, const EpisodeRe
       m << "| " << Num(r.plan_t_s[i]) << " | " << ActionName(p.chosen_action);
       for (int a = 0; a < 3; ++a) m << " | " << (a < p.num_actions ? Num(p.score[a]) : "");
       m << " | " << (p.num_directions > 0 ? Num(p.u_q95) : "-") << " | " << Num(p.total_ms) << " |\n";
+    }
+    int fallbacks = 0;
+    for (const auto& p : r.plans) fallbacks += p.fallback != aurora::plan_record_t::FALLBACK_NONE;
+    if (fallbacks > 0) {
+      m << "\n**" << fallbacks << " of " << r.plans.size()
+        << " plans were made after a timed-out wait** (the tracker pose or fusion's cloud of the "
+           "keyframes up to the segment end did not come in time): see plan_steps[].fallback.\n";
     }
     if (!r.rollouts.empty()) {
       m << "\n## Counterfactual rollouts (each action for one segment from the same state)\n\n"

@@ -1,22 +1,26 @@
-# One library per service (its algorithms and its bus adapter: every .cc of the folder but
-# main.cc) and a thin main.
+# Per service: aurora_<svc>_core (the algorithms in <svc>/core/: no bus, a build fact — see
+# cmake/AuroraCore.cmake), aurora_<svc>_service (the adapter <svc>_service.cc: decode, call
+# the core, encode), and a thin main. aurora_<svc> names both for tools and tests.
 function(aurora_service name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cc)
-  list(REMOVE_ITEM sources ${CMAKE_CURRENT_SOURCE_DIR}/${name}/main.cc)
-  add_library(aurora_${name} STATIC ${sources})
-  target_link_libraries(aurora_${name} PUBLIC aurora_common ${ARG_LIBS})
-  aurora_warnings(aurora_${name})
+  cmake_parse_arguments(ARG "" "" "CORE_LIBS;SERVICE_LIBS" ${ARGN})
+  file(GLOB core_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/core/*.cc)
+  aurora_core_library(aurora_${name}_core SOURCES ${core_sources} LIBS aurora_base ${ARG_CORE_LIBS})
+  add_library(aurora_${name}_service STATIC ${name}/${name}_service.cc)
+  target_link_libraries(aurora_${name}_service PUBLIC aurora_${name}_core aurora_common
+                        ${ARG_SERVICE_LIBS})
+  aurora_warnings(aurora_${name}_service)
+  add_library(aurora_${name} INTERFACE)
+  target_link_libraries(aurora_${name} INTERFACE aurora_${name}_service)
   add_executable(aurora-${name} ${name}/main.cc)
-  target_link_libraries(aurora-${name} PRIVATE aurora_${name})
+  target_link_libraries(aurora-${name} PRIVATE aurora_${name}_service)
   aurora_warnings(aurora-${name})
   install(TARGETS aurora-${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()
 
-aurora_service(camera LIBS aurora_sim aurora_image embree)
-aurora_service(hand LIBS aurora_sim)
-aurora_service(tracker LIBS aurora_image)
-aurora_service(fusion LIBS aurora_image aurora_mesh ${PCL_LIBRARIES} Open3D::Open3D)
-target_include_directories(aurora_fusion SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-target_compile_definitions(aurora_fusion PRIVATE ${PCL_DEFINITIONS})
-aurora_service(planner LIBS aurora_sim)
+aurora_service(camera CORE_LIBS aurora_sim aurora_image aurora_mesh embree)
+aurora_service(hand CORE_LIBS aurora_sim)
+aurora_service(tracker CORE_LIBS aurora_image)
+aurora_service(fusion CORE_LIBS aurora_image aurora_mesh ${PCL_LIBRARIES} Open3D::Open3D)
+target_include_directories(aurora_fusion_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(aurora_fusion_core PRIVATE ${PCL_DEFINITIONS})
+aurora_service(planner CORE_LIBS aurora_sim)

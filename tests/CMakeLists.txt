@@ -61,3 +61,9 @@ add_test(NAME networked.episode_modes_and_replay
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(networked.episode_modes_and_replay PROPERTIES
   LABELS networked TIMEOUT 300 RUN_SERIAL TRUE)
+
+# Architecture: the core libraries cannot include the bus, the wire layer or lcm-gen types.
+add_test(NAME architecture.core_libraries_have_no_bus
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/architecture/core_has_no_bus_test.sh
+                 ${CMAKE_CXX_COMPILER} ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/gen)
+set_tests_properties(architecture.core_libraries_have_no_bus PROPERTIES LABELS unit TIMEOUT 120)

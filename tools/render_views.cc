@@ -12,10 +12,10 @@
 #include "common/sim/sim_scene.h"
 #include "common/bus/allocator_tuning.h"
 #include "common/config/rig_calibration.h"
-#include "common/image/codecs.h"
+#include "common/image/png.h"
 #include "common/mesh/object_library.h"
 #include "common/sim/hand_model.h"
-#include "services/camera/sim_renderer.h"
+#include "services/camera/core/sim_renderer.h"
 
 namespace {
 

@@ -28,7 +28,7 @@
 #include "common/bus/allocator_tuning.h"
 #include "common/bus/bus.h"
 #include "common/bus/channels.h"
-#include "common/bus/clock.h"
+#include "common/clock/clock.h"
 #include "common/bus/event_loop.h"
 #include "common/bus/service_host.h"
 #include "common/config/config_loader.h"
@@ -227,14 +227,14 @@ Outputs ReplayMultiProcess(const std::string& log, const std::string& config_dir
   loop.RunUntil([&] { return waitpid(player, &status, WNOHANG) == player; }, 7200);
   // The pipeline finishes what is queued: the last cloud, the planner's STOP and the mesh.
   int64_t seen = -1;
-  double quiet_since = bus::MonotonicSeconds();
+  double quiet_since = clock::MonotonicSeconds();
   loop.RunUntil(
       [&] {
         if (clouds != seen) {
           seen = clouds;
-          quiet_since = bus::MonotonicSeconds();
+          quiet_since = clock::MonotonicSeconds();
         }
-        return have_mesh || bus::MonotonicSeconds() - quiet_since > 5.0;
+        return have_mesh || clock::MonotonicSeconds() - quiet_since > 5.0;
       },
       120);
   if (have_mesh) loop.RunFor(0.5);
@@ -308,7 +308,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const Outputs recorded = FromEvents(events);
-  const double t0 = aurora::bus::MonotonicSeconds();
+  const double t0 = aurora::clock::MonotonicSeconds();
   Outputs replayed;
   try {
     replayed = in_process ? ReplayInProcess(events, config_dir)
@@ -320,7 +320,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "aurora-replay: %s\n", e.what());
     return 1;
   }
-  const double wall_s = aurora::bus::MonotonicSeconds() - t0;
+  const double wall_s = aurora::clock::MonotonicSeconds() - t0;
   const Comparison plans = Compare(recorded.plans, replayed.plans, "plan", PlanDiff);
   const Comparison clouds = Compare(recorded.clouds, replayed.clouds, "cloud", CloudDiff);
   const Comparison meshes = Compare(recorded.meshes, replayed.meshes, "mesh", MeshDiff);

@@ -27,7 +27,7 @@
 #include "common/bus/allocator_tuning.h"
 #include "common/bus/bus.h"
 #include "common/bus/channels.h"
-#include "common/bus/clock.h"
+#include "common/clock/clock.h"
 #include "common/bus/event_loop.h"
 #include "common/config/config_loader.h"
 #include "common/proto/sim_scene.pb.h"
@@ -36,7 +36,7 @@
 #include "services/planner/proto/planner_options.pb.h"
 #include "eval/episode_runner.h"
 #include "eval/report.h"
-#include "services/planner/strategy.h"
+#include "services/planner/core/strategy.h"
 #include "tools/session_launcher.h"
 
 namespace {
@@ -56,7 +56,7 @@ aurora::eval::EpisodeRecord RunMultiProcess(const std::string& out,
   using namespace aurora;
   const std::string config_dir = out + "/config";
   const std::string url = tools::PrivateLcmUrl();
-  const double t0 = bus::MonotonicSeconds();
+  const double t0 = clock::MonotonicSeconds();
   lcm::LCM lcm(url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at " + url + " (is multicast set up? ./aurora setup)");
   bus::EventLoop loop(&lcm);
@@ -84,7 +84,7 @@ aurora::eval::EpisodeRecord RunMultiProcess(const std::string& out,
   *log = out + "/run/session.lcmlog";
   eval::EpisodeRecord r = eval::RecordFromLog(*log);
   r.finished = have_mesh && r.finished;
-  r.wall_s = bus::MonotonicSeconds() - t0;
+  r.wall_s = clock::MonotonicSeconds() - t0;
   r.truth = sim::LoadSimScene(config_dir + "/sim_scene.pbtxt").object;
   return r;
 }
@@ -120,11 +120,13 @@ int ReportFromLog(const std::string& log, const std::string& out) {
     std::fprintf(stderr, "aurora-run: %s: the episode did not end in this recording (no mesh); scoring the last cloud\n",
                  log.c_str());
   }
-  const eval::EpisodeScores s = eval::Score(r);
+  eval::EpisodeScores s;
   try {
+    s = eval::Score(r);
     eval::WriteReport(out, info, r, s);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "aurora-run: %s\n", e.what());
+    std::fprintf(stderr, "aurora-run: %s: no report: %s (%zu plans recorded)\n",
+                 log.c_str(), e.what(), r.plans.size());
     return 1;
   }
   std::printf("%s / %s (recorded): PCD F@2/5/10 %.3f/%.3f/%.3f, Mesh %.3f/%.3f/%.3f, closed %s, F-AUC %.3f -> %s/report.md\n",
@@ -214,8 +216,9 @@ int main(int argc, char** argv) {
   info.budget_s = spec.budget_s;
   info.mode = in_process ? "in-process" : "multi-process";
   info.log = log;
-  const aurora::eval::EpisodeScores s = aurora::eval::Score(r);
+  aurora::eval::EpisodeScores s;
   try {
+    s = aurora::eval::Score(r);
     aurora::eval::WriteReport(out, info, r, s);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "aurora-run: %s\n", e.what());

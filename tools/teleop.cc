@@ -16,7 +16,7 @@
 #include "aurora/hand_state_t.hpp"
 #include "common/bus/bus.h"
 #include "common/bus/channels.h"
-#include "common/bus/clock.h"
+#include "common/clock/clock.h"
 #include "common/bus/event_loop.h"
 #include "common/bus/lcm_url.h"
 #include "common/bus/status_reporter.h"
@@ -85,12 +85,14 @@ int main(int argc, char** argv) {
   aurora::bus::StatusReporter status("teleop", 4.0, &bus, &loop);
   int64_t& segments = status.Counter("segments_commanded");
   int64_t seq = 0, pending_seq = -1;
+  const int64_t session = aurora::clock::WallClockUtime();  // a restarted teleop counts anew
   size_t next = 0;
   auto send = [&](int8_t axis, int64_t utime) {
     aurora::hand_command_t c{};
     c.utime = utime;
     c.seq = ++seq;
     c.source = "teleop";
+    c.source_session = session;
     c.axis = axis;
     c.segment_duration_s = axis == aurora::hand_command_t::AXIS_STOP ? 0 : segment_s;
     bus.Publish(aurora::channels::kHandCommand, c);

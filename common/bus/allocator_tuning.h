@@ -1,5 +1,7 @@
 #pragma once
 
+#include "common/wire/wire_only.h"
+
 namespace aurora::bus {
 
 // glibc serves blocks over 128 KiB-32 MiB with fresh mmap()s and returns them on free, so

@@ -3,9 +3,11 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "common/bus/clock.h"
+#include "common/clock/clock.h"
 
 namespace aurora::bus {
+using clock::MonotonicSeconds;
+using clock::WallClockUtime;
 
 int64_t ReadFingerprint(const void* data, int size) {
   if (size < 8) return 0;

@@ -1,5 +1,7 @@
 #pragma once
 
+#include "common/wire/wire_only.h"
+
 #include <cstdint>
 #include <functional>
 #include <memory>

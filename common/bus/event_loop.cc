@@ -11,9 +11,11 @@
 #include <limits>
 #include <stdexcept>
 
-#include "common/bus/clock.h"
+#include "common/clock/clock.h"
 
 namespace aurora::bus {
+using clock::MonotonicSeconds;
+using clock::WallClockUtime;
 namespace {
 
 // The loop that SIGINT/SIGTERM stop: only async-signal-safe state here.

@@ -1,5 +1,7 @@
 #pragma once
 
+#include "common/wire/wire_only.h"
+
 #include <string>
 
 namespace aurora::bus {

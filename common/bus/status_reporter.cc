@@ -4,9 +4,11 @@
 
 #include "aurora/service_status_t.hpp"
 #include "common/bus/channels.h"
-#include "common/bus/clock.h"
+#include "common/clock/clock.h"
 
 namespace aurora::bus {
+using clock::MonotonicSeconds;
+using clock::WallClockUtime;
 
 StatusReporter::StatusReporter(std::string service, double heartbeat_rate_hz, Bus* bus,
                                EventLoop* loop)

@@ -4,12 +4,19 @@
 #include <cmath>
 
 #include "common/bus/channels.h"
-#include "common/bus/clock.h"
+#include "common/clock/clock.h"
 #include "common/config/config_loader.h"
-#include "common/geometry/pose.h"
+#include "common/wire/image_wire.h"
+#include "common/wire/pose_wire.h"
 #include "common/sim/sim_scene.h"
 
 namespace aurora::camera {
+
+static_assert(static_cast<int8_t>(SourceKind::kSim) == aurora::rgbd_frame_t::SOURCE_SIM);
+static_assert(static_cast<int8_t>(SourceKind::kDataset) == aurora::rgbd_frame_t::SOURCE_DATASET);
+static_assert(static_cast<int8_t>(SourceKind::kDevice) == aurora::rgbd_frame_t::SOURCE_DEVICE);
+static_assert(static_cast<int8_t>(SourceKind::kTestPattern) ==
+              aurora::rgbd_frame_t::SOURCE_TEST_PATTERN);
 
 void ToLcm(const config::CameraModel& camera, int64_t utime, aurora::camera_intrinsics_t* msg) {
   msg->utime = utime;
@@ -36,21 +43,21 @@ aurora::rgbd_frame_t ToLcm(const CameraFrame& frame, const std::string& camera_i
   msg.source = source;
   ToLcm(frame.camera, utime, &msg.color_intrinsics);
   msg.depth_intrinsics = msg.color_intrinsics;
-  msg.color = image::EncodeRgb(frame.color,
+  msg.color = wire::EncodeRgb(frame.color,
                                compressed ? aurora::image_t::COMPRESSION_JPEG
                                           : aurora::image_t::COMPRESSION_NONE,
                                utime, jpeg_quality);
   const int8_t lossless =
       compressed ? aurora::image_t::COMPRESSION_PNG : aurora::image_t::COMPRESSION_NONE;
-  msg.depth = image::EncodeDepth(frame.depth, lossless, utime);
+  msg.depth = wire::EncodeDepth(frame.depth, lossless, utime);
   msg.has_truth = frame.X_CO.has_value();
   if (frame.X_CO) {
-    geometry::ToLcm(*frame.X_CO, utime, &msg.X_CO_true);
+    wire::ToLcm(*frame.X_CO, utime, &msg.X_CO_true);
   } else {
-    msg.X_CO_true = geometry::ToLcm(Eigen::Isometry3d::Identity(), utime);
+    msg.X_CO_true = wire::ToLcm(Eigen::Isometry3d::Identity(), utime);
   }
   if (frame.mask) {
-    msg.mask_true = image::EncodeMask(*frame.mask, lossless, utime);
+    msg.mask_true = wire::EncodeMask(*frame.mask, lossless, utime);
   } else {
     msg.mask_true = aurora::image_t{};
     msg.mask_true.utime = utime;
@@ -75,7 +82,7 @@ CameraService::CameraService(const config::CameraOptions& options,
         channels::kHandState, [this](const aurora::hand_state_t& s) { OnHandState(s); });
   }
   if (options_.clock() == config::CameraOptions::REAL_TIME) {
-    start_s_ = bus::MonotonicSeconds() + 1.0 / options_.frame_rate_hz();
+    start_s_ = clock::MonotonicSeconds() + 1.0 / options_.frame_rate_hz();
     timer_ = context_.loop->AddPeriodic(1.0 / options_.frame_rate_hz(), [this] { OnTimer(); });
   }
 }
@@ -86,7 +93,7 @@ CameraService::~CameraService() {
 
 void CameraService::OnHandState(const aurora::hand_state_t& state) {
   HandSnapshot h;
-  h.X_WO = geometry::FromLcm(state.X_WO_true);
+  h.X_WO = wire::FromLcm(state.X_WO_true);
   for (int j = 0; j < sim::kNumJoints; ++j) h.q[j] = state.joint_position_rad[j];
   hand_ = h;
   if (options_.clock() != config::CameraOptions::LOCKSTEP) return;
@@ -108,14 +115,14 @@ void CameraService::OnTimer() {
   int64_t seq = next_seq_;
   if (options_.source() == config::CameraOptions::SIM) {
     const auto slot = static_cast<int64_t>(
-        std::llround((bus::MonotonicSeconds() - start_s_) * options_.frame_rate_hz()));
+        std::llround((clock::MonotonicSeconds() - start_s_) * options_.frame_rate_hz()));
     seq = std::max(seq, slot);
   }
-  Produce(seq, bus::WallClockUtime(), -1);
+  Produce(seq, clock::WallClockUtime(), -1);
 }
 
 void CameraService::Produce(int64_t seq, int64_t utime, int64_t tick) {
-  const double t0 = bus::MonotonicSeconds();
+  const double t0 = clock::MonotonicSeconds();
   next_seq_ = seq + 1;
   try {
     // This frame's noise seed: the stream's seed mixed with the tick (lockstep) or number.
@@ -124,7 +131,7 @@ void CameraService::Produce(int64_t seq, int64_t utime, int64_t tick) {
       return;
     }
     const aurora::rgbd_frame_t msg =
-        ToLcm(frame_, rig_.camera_id, source_->kind(), utime, seq, tick,
+        ToLcm(frame_, rig_.camera_id, static_cast<int8_t>(source_->kind()), utime, seq, tick,
               options_.compression() == config::CameraOptions::COMPRESSED, options_.jpeg_quality());
     if (context_.bus->Publish(channels::kRgbd, msg)) ++frames_counter_;
   } catch (const std::exception& e) {
@@ -132,7 +139,7 @@ void CameraService::Produce(int64_t seq, int64_t utime, int64_t tick) {
     ++source_errors_;
     context_.status->ReportError("frame " + std::to_string(seq) + ": " + e.what());
   }
-  last_frame_us_ = static_cast<int64_t>((bus::MonotonicSeconds() - t0) * 1e6);
+  last_frame_us_ = static_cast<int64_t>((clock::MonotonicSeconds() - t0) * 1e6);
 }
 
 }  // namespace aurora::camera

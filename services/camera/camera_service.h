@@ -8,7 +8,7 @@
 #include "aurora/rgbd_frame_t.hpp"
 #include "common/bus/service_context.h"
 #include "common/config/rig_calibration.h"
-#include "services/camera/camera_source.h"
+#include "services/camera/core/camera_source.h"
 #include "services/camera/proto/camera_options.pb.h"
 
 namespace aurora::camera {

@@ -1,9 +1,12 @@
 #include "services/fusion/fusion_service.h"
 
+#include <algorithm>
+
+#include "aurora/keyframe_request_t.hpp"
 #include "common/bus/channels.h"
-#include "common/bus/clock.h"
-#include "common/geometry/pose.h"
-#include "common/image/codecs.h"
+#include "common/clock/clock.h"
+#include "common/wire/pose_wire.h"
+#include "common/wire/image_wire.h"
 
 namespace aurora::fusion {
 
@@ -11,7 +14,7 @@ DepthKeyframe FromLcm(const aurora::keyframe_t& msg) {
   DepthKeyframe kf;
   kf.utime = msg.utime;
   kf.id = msg.keyframe_id;
-  kf.X_CO = geometry::FromLcm(msg.X_CO);
+  kf.X_CO = wire::FromLcm(msg.X_CO);
   const aurora::camera_intrinsics_t& k = msg.depth_intrinsics;
   kf.camera.width_px = k.width_px;
   kf.camera.height_px = k.height_px;
@@ -19,7 +22,7 @@ DepthKeyframe FromLcm(const aurora::keyframe_t& msg) {
   kf.camera.fy_px = k.fy_px;
   kf.camera.cx_px = k.cx_px;
   kf.camera.cy_px = k.cy_px;
-  image::Depth16 depth = image::DecodeDepth(msg.depth);
+  image::Depth16 depth = wire::DecodeDepth(msg.depth);
   if (depth.width != k.width_px || depth.height != k.height_px || !(k.fx_px > 0) || !(k.fy_px > 0)) {
     throw image::ImageError("keyframe " + std::to_string(msg.keyframe_id) +
                             ": depth and intrinsics do not match");
@@ -31,13 +34,14 @@ DepthKeyframe FromLcm(const aurora::keyframe_t& msg) {
 }
 
 aurora::point_cloud_t ToLcm(const std::vector<FusedPoint>& cloud, int64_t utime, int64_t seq,
-                            int32_t keyframes, int32_t last_keyframe_id) {
+                            int32_t keyframes, int32_t last_keyframe_id, int32_t keyframes_through) {
   aurora::point_cloud_t msg;
   msg.utime = utime;
   msg.seq = seq;
   msg.frame = aurora::point_cloud_t::FRAME_OBJECT;
   msg.num_keyframes = keyframes;
   msg.last_keyframe_id = last_keyframe_id;
+  msg.keyframes_through = keyframes_through;
   msg.num_points = msg.num_view_dirs = static_cast<int32_t>(cloud.size());
   msg.p_m.resize(cloud.size());
   msg.view_dir.resize(cloud.size());
@@ -74,11 +78,52 @@ FusionService::FusionService(const config::FusionOptions& options,
       cloud_points_(context.status->Counter("cloud_points")),
       last_integrate_us_(context.status->Counter("last_integrate_us")),
       meshes_(context.status->Counter("meshes")),
-      last_mesh_ms_(context.status->Counter("last_mesh_ms")) {
+      last_mesh_ms_(context.status->Counter("last_mesh_ms")),
+      keyframes_duplicate_(context.status->Counter("keyframes_duplicate")),
+      keyframes_requested_(context.status->Counter("keyframes_requested")),
+      keyframes_through_(context.status->Counter("keyframes_through")) {
   context_.bus->Subscribe<aurora::keyframe_t>(
       channels::kKeyframe, [this](const aurora::keyframe_t& kf) { OnKeyframe(kf); });
   context_.bus->Subscribe<aurora::episode_control_t>(
       channels::kEpisode, [this](const aurora::episode_control_t& c) { OnEpisode(c); });
+  context_.bus->Subscribe<aurora::object_pose_t>(
+      channels::kObjectPose, [this](const aurora::object_pose_t& p) { OnPose(p); });
+  request_timer_ = context_.loop->AddPeriodic(options_.keyframe_request_period_s(),
+                                              [this] { RequestMissing(); });
+}
+
+FusionService::~FusionService() { context_.loop->Cancel(request_timer_); }
+
+void FusionService::OnPose(const aurora::object_pose_t& pose) {
+  announced_ = std::max(announced_, pose.num_keyframes);
+}
+
+// Asks for the keyframes that were already missing at the previous tick (one period of grace
+// for a keyframe still on its way), at most keyframe_request_max_ids at a time.
+void FusionService::RequestMissing() {
+  std::set<int32_t> missing;
+  for (int32_t id = through_; id < announced_; ++id) {
+    if (integrated_.count(id) == 0) missing.insert(id);
+  }
+  aurora::keyframe_request_t request{};
+  request.utime = clock::WallClockUtime();
+  request.requester = "fusion";
+  for (const int32_t id : missing) {
+    if (missing_seen_.count(id) == 0) continue;
+    request.keyframe_id.push_back(id);
+    if (static_cast<int>(request.keyframe_id.size()) >= options_.keyframe_request_max_ids()) break;
+  }
+  missing_seen_ = std::move(missing);
+  if (request.keyframe_id.empty()) return;
+  request.num_ids = static_cast<int32_t>(request.keyframe_id.size());
+  keyframes_requested_ += request.num_ids;
+  context_.bus->Publish(channels::kKeyframeRequest, request);
+}
+
+void FusionService::PublishCloud(int64_t utime, int32_t last_keyframe_id) {
+  context_.bus->Publish(channels::kFusedCloud, ToLcm(fusion_.Cloud(), utime, seq_++,
+                                                     fusion_.keyframes(), last_keyframe_id,
+                                                     through_));
 }
 
 void FusionService::OnEpisode(const aurora::episode_control_t& control) {
@@ -86,6 +131,10 @@ void FusionService::OnEpisode(const aurora::episode_control_t& control) {
     fusion_.Reset();
     seq_ = 0;
     cloud_points_ = 0;
+    integrated_.clear();
+    through_ = 0;
+    keyframes_through_ = 0;
+    missing_seen_.clear();
     return;
   }
   if (control.command != aurora::episode_control_t::COMMAND_STOP) return;
@@ -101,21 +150,32 @@ void FusionService::OnEpisode(const aurora::episode_control_t& control) {
 
 void FusionService::OnKeyframe(const aurora::keyframe_t& msg) {
   ++keyframes_received_;
+  if (msg.keyframe_id < 0 || integrated_.count(msg.keyframe_id) != 0) {
+    ++keyframes_duplicate_;  // a repeat (resent, duplicated on the bus): integrated once
+    return;
+  }
   DepthKeyframe kf;
   try {
     kf = FromLcm(msg);
   } catch (const image::ImageError& e) {
     ++keyframes_refused_;
     context_.status->ReportError(e.what());
+    // Not asked for again (it would come back the same); the planner need not wait for it.
+    integrated_.insert(msg.keyframe_id);
+    while (integrated_.count(through_) != 0) ++through_;
+    keyframes_through_ = through_;
     return;
   }
-  const double t0 = bus::MonotonicSeconds();
+  const double t0 = clock::MonotonicSeconds();
   fusion_.Integrate(kf);
-  last_integrate_us_ = static_cast<int64_t>(1e6 * (bus::MonotonicSeconds() - t0));
+  last_integrate_us_ = static_cast<int64_t>(1e6 * (clock::MonotonicSeconds() - t0));
   cloud_points_ = static_cast<int64_t>(fusion_.size());
-  last_utime_ = msg.utime;
-  context_.bus->Publish(channels::kFusedCloud,
-                        ToLcm(fusion_.Cloud(), msg.utime, seq_++, fusion_.keyframes(), kf.id));
+  last_utime_ = std::max(last_utime_, msg.utime);
+  integrated_.insert(kf.id);
+  while (integrated_.count(through_) != 0) ++through_;
+  keyframes_through_ = through_;
+  announced_ = std::max(announced_, through_);
+  PublishCloud(last_utime_, kf.id);
 }
 
 }  // namespace aurora::fusion

@@ -1,12 +1,15 @@
 #pragma once
 
+#include <set>
+
 #include "aurora/episode_control_t.hpp"
 #include "aurora/keyframe_t.hpp"
 #include "aurora/mesh_t.hpp"
+#include "aurora/object_pose_t.hpp"
 #include "aurora/point_cloud_t.hpp"
 #include "common/bus/service_context.h"
-#include "services/fusion/fusion.h"
-#include "services/fusion/mesh_extraction.h"
+#include "services/fusion/core/fusion.h"
+#include "services/fusion/core/mesh_extraction.h"
 #include "services/fusion/proto/fusion_options.pb.h"
 
 namespace aurora::fusion {
@@ -14,34 +17,50 @@ namespace aurora::fusion {
 // Wire conversions (pure functions). @throws image::ImageError for a bad depth image.
 DepthKeyframe FromLcm(const aurora::keyframe_t& msg);
 aurora::point_cloud_t ToLcm(const std::vector<FusedPoint>& cloud, int64_t utime, int64_t seq,
-                            int32_t keyframes, int32_t last_keyframe_id);
+                            int32_t keyframes, int32_t last_keyframe_id, int32_t keyframes_through);
 aurora::mesh_t ToLcm(const MeshResult& mesh, int64_t utime);
 
 // The fusion service: integrates each keyframe (AURORA_KEYFRAME) and publishes the fused
 // cloud in the object frame on AURORA_FUSED_CLOUD, stamped with the keyframe's utime (the
 // planner knows from it that fusion has caught up). An episode START (AURORA_EPISODE) starts
 // a new cloud; a STOP extracts the final mesh and publishes it on AURORA_MESH.
+// Each keyframe id is integrated once (repeats are counted and dropped); the cloud says which
+// keyframes it holds (keyframes_through: all ids below it). Keyframes the tracker announced on
+// its poses (num_keyframes) but that never came are asked for again on
+// AURORA_KEYFRAME_REQUEST, so one lost message, a late start or a restart loses nothing.
 class FusionService {
  public:
   FusionService(const config::FusionOptions& options, const bus::ServiceContext& context);
+  ~FusionService();
 
   const Fusion& fusion() const { return fusion_; }
 
  private:
   void OnKeyframe(const aurora::keyframe_t& keyframe);
   void OnEpisode(const aurora::episode_control_t& control);
+  void OnPose(const aurora::object_pose_t& pose);
+  void RequestMissing();
+  void PublishCloud(int64_t utime, int32_t last_keyframe_id);
 
   const config::FusionOptions options_;
   bus::ServiceContext context_;
   Fusion fusion_;
   int64_t seq_ = 0;
   int64_t last_utime_ = 0;
+  std::set<int32_t> integrated_;   // keyframe ids in the cloud
+  int32_t through_ = 0;            // every id below it is integrated
+  int32_t announced_ = 0;          // keyframes the tracker says it has made
+  std::set<int32_t> missing_seen_; // missing at the previous request tick
+  bus::EventLoop::TimerId request_timer_ = 0;
   int64_t& keyframes_received_;
   int64_t& keyframes_refused_;
   int64_t& cloud_points_;
   int64_t& last_integrate_us_;
   int64_t& meshes_;
   int64_t& last_mesh_ms_;
+  int64_t& keyframes_duplicate_;
+  int64_t& keyframes_requested_;
+  int64_t& keyframes_through_;
 };
 
 }  // namespace aurora::fusion

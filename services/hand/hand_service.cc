@@ -5,9 +5,10 @@
 #include <sstream>
 
 #include "common/bus/channels.h"
-#include "common/bus/clock.h"
+#include "common/wire/axis_wire.h"
+#include "common/clock/clock.h"
 #include "common/config/config_loader.h"
-#include "common/geometry/pose.h"
+#include "common/wire/pose_wire.h"
 
 namespace aurora::hand {
 namespace {
@@ -50,6 +51,7 @@ HandCommand FromLcm(const aurora::hand_command_t& msg) {
   c.source = msg.source;
   c.axis = msg.axis;
   c.segment_duration_s = msg.segment_duration_s;
+  c.source_session = msg.source_session;
   return c;
 }
 
@@ -59,7 +61,7 @@ void ToLcm(const HandReading& r, aurora::hand_state_t* msg) {
   msg->segment_progress = static_cast<float>(r.segment_progress);
   msg->segment_done = r.segment_done;
   msg->has_truth = r.has_truth;
-  geometry::ToLcm(r.X_WO_true, msg->utime, &msg->X_WO_true);
+  wire::ToLcm(r.X_WO_true, msg->utime, &msg->X_WO_true);
 }
 
 HandService::HandService(const config::HandOptions& options, const bus::ServiceContext& context)
@@ -127,7 +129,7 @@ int64_t HandService::TickUtime(int64_t tick) const {
 }
 
 int64_t HandService::NowUtime() const {
-  if (!lockstep()) return bus::WallClockUtime();
+  if (!lockstep()) return clock::WallClockUtime();
   return TickUtime(tick_ < 0 ? 0 : tick_);
 }
 
@@ -199,7 +201,7 @@ void HandService::Advance(int64_t now_utime) {
 }
 
 void HandService::RealTimeTick() {
-  const int64_t now = bus::WallClockUtime();
+  const int64_t now = clock::WallClockUtime();
   Advance(now);
   PublishState(now, -1);
 }

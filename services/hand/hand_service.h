@@ -10,9 +10,9 @@
 #include "aurora/object_pose_t.hpp"
 #include "aurora/service_status_t.hpp"
 #include "common/bus/service_context.h"
-#include "services/hand/hand_backend.h"
+#include "services/hand/core/hand_backend.h"
 #include "services/hand/proto/hand_options.pb.h"
-#include "services/hand/safety_layer.h"
+#include "services/hand/core/safety_layer.h"
 
 namespace aurora::hand {
 

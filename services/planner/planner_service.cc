@@ -5,19 +5,50 @@
 #include "aurora/hand_command_t.hpp"
 #include "aurora/plan_record_t.hpp"
 #include "common/bus/channels.h"
-#include "common/bus/clock.h"
+#include "common/wire/axis_wire.h"
+#include "common/clock/clock.h"
 #include "common/config/config_loader.h"
-#include "common/geometry/pose.h"
+#include "common/wire/pose_wire.h"
 
 namespace aurora::planner {
+
+namespace {
+
+Episode::Options EpisodeOptions(const config::PlannerOptions& options) {
+  Episode::Options o;
+  o.wait_timeout_s = options.wait_timeout_s();
+  return o;
+}
+
+const char* FallbackName(PlanFallback f) {
+  switch (f) {
+    case PlanFallback::kNone:
+      return "none";
+    case PlanFallback::kPoseTimeout:
+      return "no tracker pose at/after the segment end";
+    case PlanFallback::kFusionTimeout:
+      return "fusion had not integrated the keyframes up to the segment end";
+  }
+  return "?";
+}
+
+static_assert(static_cast<int8_t>(PlanFallback::kNone) == aurora::plan_record_t::FALLBACK_NONE);
+static_assert(static_cast<int8_t>(PlanFallback::kPoseTimeout) ==
+              aurora::plan_record_t::FALLBACK_POSE_TIMEOUT);
+static_assert(static_cast<int8_t>(PlanFallback::kFusionTimeout) ==
+              aurora::plan_record_t::FALLBACK_FUSION_TIMEOUT);
+
+}  // namespace
 
 PlannerService::PlannerService(const config::PlannerOptions& options,
                                const bus::ServiceContext& context)
     : options_(options),
       context_(context),
+      episode_(EpisodeOptions(options)),
       commands_(context.status->Counter("commands")),
       episodes_(context.status->Counter("episodes")),
-      waits_for_fusion_(context.status->Counter("waits_for_fusion")) {
+      waits_for_fusion_(context.status->Counter("waits_for_fusion")),
+      fallback_plans_(context.status->Counter("fallback_plans")) {
   try {
     strategy_ = MakeStrategy(options.strategy(), options);
   } catch (const std::invalid_argument& e) {
@@ -44,37 +75,50 @@ PlannerService::PlannerService(const config::PlannerOptions& options,
       channels::kFusedCloud, [this](const aurora::point_cloud_t& c) { OnCloud(c); });
   context_.bus->Subscribe<aurora::episode_control_t>(
       channels::kEpisode, [this](const aurora::episode_control_t& c) { OnEpisode(c); });
+  // The bounded waits: a plan that waits for data is looked at again at least this often.
+  wait_timer_ = context_.loop->AddPeriodic(0.1, [this] { MaybePlan(); });
 }
+
+PlannerService::~PlannerService() { context_.loop->Cancel(wait_timer_); }
 
 void PlannerService::OnHandState(const aurora::hand_state_t& state) {
   hand_utime_ = state.utime;
-  if (!active_ && !done_ && options_.autostart()) StartEpisode(state.utime, options_.budget_s());
-  if (!active_) return;
-  if (pending_seq_ >= 0 && state.command_seq == pending_seq_ && state.segment_done) {
-    pending_seq_ = -1;
-    awaiting_plan_ = true;
-    segment_end_utime_ = state.utime;
-    MaybePlan();
+  if (!episode_.active() && !done_ && options_.autostart()) {
+    StartEpisode(state.utime, options_.budget_s());
   }
+  episode_.OnHandState(state.utime, state.command_seq, state.segment_done,
+                       clock::MonotonicSeconds());
+  MaybePlan();
 }
 
 void PlannerService::OnObjectPose(const aurora::object_pose_t& pose) {
-  input_.X_WO = input_.X_WC * geometry::FromLcm(pose.X_CO);
-  if (pose.is_keyframe) last_keyframe_utime_ = std::max(last_keyframe_utime_, pose.utime);
+  if (pose.status == aurora::object_pose_t::STATUS_LOST ||
+      pose.status == aurora::object_pose_t::STATUS_INITIALIZING) {
+    return;  // no pose to plan on
+  }
+  PoseSnapshot p;
+  p.utime = pose.utime;
+  p.keyframes = pose.num_keyframes;
+  p.X_CO = wire::FromLcm(pose.X_CO);
+  episode_.OnPose(std::move(p));
+  MaybePlan();
 }
 
 void PlannerService::OnCloud(const aurora::point_cloud_t& cloud) {
-  cloud_utime_ = std::max(cloud_utime_, cloud.utime);
-  cloud_points_ = cloud.num_points;
-  input_.points_O.resize(cloud.p_m.size());
+  CloudSnapshot c;
+  c.utime = cloud.utime;
+  c.keyframes_through = cloud.keyframes_through;
+  c.num_points = cloud.num_points;
+  c.points_O.resize(cloud.p_m.size());
   for (size_t i = 0; i < cloud.p_m.size(); ++i) {
-    input_.points_O[i] = Eigen::Vector3f(cloud.p_m[i][0], cloud.p_m[i][1], cloud.p_m[i][2]);
+    c.points_O[i] = Eigen::Vector3f(cloud.p_m[i][0], cloud.p_m[i][1], cloud.p_m[i][2]);
   }
-  input_.view_dirs_O.resize(cloud.view_dir.size());
+  c.view_dirs_O.resize(cloud.view_dir.size());
   for (size_t i = 0; i < cloud.view_dir.size(); ++i) {
-    input_.view_dirs_O[i] =
+    c.view_dirs_O[i] =
         Eigen::Vector3f(cloud.view_dir[i][0], cloud.view_dir[i][1], cloud.view_dir[i][2]);
   }
+  episode_.OnCloud(std::move(c));
   MaybePlan();
 }
 
@@ -83,38 +127,49 @@ void PlannerService::OnEpisode(const aurora::episode_control_t& control) {
     StartEpisode(hand_utime_, control.budget_s > 0 ? control.budget_s : options_.budget_s());
   } else if (control.command == aurora::episode_control_t::COMMAND_STOP ||
              control.command == aurora::episode_control_t::COMMAND_ABORT) {
-    if (active_) EndEpisode(hand_utime_);
+    if (episode_.active()) {
+      episode_.Stop();
+      EndEpisode(hand_utime_);
+    }
   }
 }
 
 void PlannerService::StartEpisode(int64_t utime, double budget_s) {
-  active_ = true;
-  budget_s_ = budget_s;
-  start_utime_ = utime;
-  step_ = 0;
-  pending_seq_ = -1;
-  awaiting_plan_ = true;  // the first action: at once
-  segment_end_utime_ = utime;
+  episode_.Start(utime, budget_s, clock::MonotonicSeconds());
   ++episodes_;
   MaybePlan();
 }
 
 void PlannerService::MaybePlan() {
-  if (!active_ || !awaiting_plan_) return;
-  // Fusion has caught up when it has integrated the last keyframe the tracker announced.
-  if (last_keyframe_utime_ > cloud_utime_) {
-    ++waits_for_fusion_;
+  if (held_) return;  // a decision is with the runner's hook
+  const Episode::Step s = episode_.Next(clock::MonotonicSeconds());
+  if (s.kind == Episode::Kind::kWait) {
+    if (episode_.awaiting_plan() && wait_counted_for_step_ != episode_.step()) {
+      wait_counted_for_step_ = episode_.step();
+      ++waits_for_fusion_;
+    }
     return;
   }
-  awaiting_plan_ = false;
-  if ((segment_end_utime_ - start_utime_) * 1e-6 + 1e-6 >= budget_s_) {
-    EndEpisode(segment_end_utime_);
+  step_info_ = s;
+  if (s.fallback != PlanFallback::kNone) {
+    ++fallback_plans_;
+    context_.status->ReportError("step " + std::to_string(s.step) + ": planned after " +
+                                 std::to_string(options_.wait_timeout_s()) + " s without the data: " +
+                                 FallbackName(s.fallback) + " (keyframes wanted " +
+                                 std::to_string(s.keyframes_wanted) + ", in the cloud " +
+                                 std::to_string(s.cloud->keyframes_through) + ")");
+  }
+  input_.points_O = s.cloud->points_O;
+  input_.view_dirs_O = s.cloud->view_dirs_O;
+  if (s.pose) input_.X_WO = input_.X_WC * s.pose->X_CO;
+  if (s.kind == Episode::Kind::kEnd) {
+    EndEpisode(s.segment_end_utime);
     return;
   }
-  const double t0 = bus::MonotonicSeconds();
-  input_.step = step_;
+  const double t0 = clock::MonotonicSeconds();
+  input_.step = s.step;
   const Decision d = strategy_->Plan(input_);
-  const auto planning_ms = static_cast<float>(1e3 * (bus::MonotonicSeconds() - t0));
+  const auto planning_ms = static_cast<float>(1e3 * (clock::MonotonicSeconds() - t0));
   if (on_decision_) {
     // The hook may hold the decision back (the runner forks outside LCM's handler).
     const std::optional<Decision> hooked = on_decision_(input_, d);
@@ -136,16 +191,17 @@ void PlannerService::Resolve(const Decision& d) {
 }
 
 void PlannerService::Commit(const Decision& d, float planning_ms) {
-  const auto axis = static_cast<int8_t>(d.action);
+  const int8_t axis = wire::ToLcm(d.action);
+  const Episode::Step& s = step_info_;
 
   aurora::plan_record_t rec{};
-  rec.utime = cloud_utime_ >= 0 ? cloud_utime_ : segment_end_utime_;
-  rec.step = step_;
+  rec.utime = s.cloud->utime >= 0 ? s.cloud->utime : s.segment_end_utime;
+  rec.step = s.step;
   rec.planner = strategy_->name();
   rec.chosen_action = axis;
   rec.num_actions = static_cast<int8_t>(kActions.size());
   for (size_t i = 0; i < kActions.size(); ++i) {
-    rec.action.push_back(static_cast<int8_t>(kActions[i]));
+    rec.action.push_back(wire::ToLcm(kActions[i]));
     rec.score.push_back(d.scores[i]);
   }
   for (int k = 0; k < 3; ++k) {
@@ -163,11 +219,15 @@ void PlannerService::Commit(const Decision& d, float planning_ms) {
   rec.gp_update_ms = d.gp_update_ms;
   rec.scoring_ms = d.scoring_ms;
   rec.action_mapping_ms = d.action_mapping_ms;
-  rec.cloud_points = cloud_points_;
+  rec.cloud_points = s.cloud->num_points;
   rec.total_ms = planning_ms;
+  rec.segment_end_utime = s.segment_end_utime;
+  rec.pose_utime = s.pose ? s.pose->utime : -1;
+  rec.keyframes_wanted = s.keyframes_wanted;
+  rec.keyframes_used = s.cloud->keyframes_through;
+  rec.fallback = static_cast<int8_t>(s.fallback);
   context_.bus->Publish(channels::kPlan, rec);
-  Command(axis, segment_end_utime_);
-  ++step_;
+  Command(axis, s.segment_end_utime);
 }
 
 void PlannerService::Command(int8_t axis, int64_t utime) {
@@ -175,11 +235,12 @@ void PlannerService::Command(int8_t axis, int64_t utime) {
   c.utime = utime;  // the hand's clock: in lockstep, sim time
   c.seq = ++command_seq_;
   c.source = "planner";
+  c.source_session = session_;
   c.axis = axis;
   c.segment_duration_s = axis == aurora::hand_command_t::AXIS_STOP ? 0 : options_.segment_duration_s();
   context_.bus->Publish(channels::kHandCommand, c);
   ++commands_;
-  if (axis != aurora::hand_command_t::AXIS_STOP) pending_seq_ = c.seq;
+  if (axis != aurora::hand_command_t::AXIS_STOP) episode_.OnCommanded(c.seq);
 }
 
 void PlannerService::EndEpisode(int64_t utime) {
@@ -189,12 +250,9 @@ void PlannerService::EndEpisode(int64_t utime) {
   stop.utime = utime;
   stop.command = aurora::episode_control_t::COMMAND_STOP;
   stop.planner = strategy_->name();
-  stop.budget_s = budget_s_;
+  stop.budget_s = episode_.budget_s();
   context_.bus->Publish(channels::kEpisode, stop);
-  active_ = false;
   done_ = true;
-  pending_seq_ = -1;
-  awaiting_plan_ = false;
 }
 
 }  // namespace aurora::planner

@@ -3,13 +3,19 @@
 #include <algorithm>
 
 #include "common/bus/channels.h"
-#include "common/bus/clock.h"
+#include "common/clock/clock.h"
 #include "common/config/config_loader.h"
-#include "common/geometry/pose.h"
-#include "common/image/codecs.h"
+#include "common/wire/pose_wire.h"
+#include "common/wire/image_wire.h"
 
 namespace aurora::tracker {
 namespace {
+
+static_assert(static_cast<int8_t>(PoseSourceKind::kTrue) == aurora::object_pose_t::POSE_SOURCE_TRUE);
+static_assert(static_cast<int8_t>(PoseSourceKind::kTrueNoise) ==
+              aurora::object_pose_t::POSE_SOURCE_TRUE_NOISE);
+static_assert(static_cast<int8_t>(PoseSourceKind::kTracker) ==
+              aurora::object_pose_t::POSE_SOURCE_TRACKER);
 
 int BytesPerPixel(int8_t format) {
   switch (format) {
@@ -64,13 +70,30 @@ TrackerService::TrackerService(const config::TrackerOptions& options,
       frames_missing_(context.status->Counter("frames_missing")),
       frames_out_of_order_(context.status->Counter("frames_out_of_order")),
       source_restarts_(context.status->Counter("source_restarts")),
-      frames_invalid_(context.status->Counter("frames_invalid")) {
+      frames_invalid_(context.status->Counter("frames_invalid")),
+      keyframes_resent_(context.status->Counter("keyframes_resent")),
+      keyframe_requests_unanswerable_(context.status->Counter("keyframe_ids_not_in_pool")) {
   context_.bus->Subscribe<aurora::rgbd_frame_t>(
       channels::kRgbd, [this](const aurora::rgbd_frame_t& f) { OnFrame(f); });
+  context_.bus->Subscribe<aurora::keyframe_request_t>(
+      channels::kKeyframeRequest,
+      [this](const aurora::keyframe_request_t& r) { OnKeyframeRequest(r); });
+}
+
+void TrackerService::OnKeyframeRequest(const aurora::keyframe_request_t& request) {
+  for (const int32_t id : request.keyframe_id) {
+    const auto it = pool_.find(id);
+    if (it == pool_.end()) {
+      ++keyframe_requests_unanswerable_;
+      continue;
+    }
+    context_.bus->Publish(channels::kKeyframe, it->second);
+    ++keyframes_resent_;
+  }
 }
 
 void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
-  const double t0 = bus::MonotonicSeconds();
+  const double t0 = clock::MonotonicSeconds();
   sequence_.Observe(frame.seq);
   frames_received_ = sequence_.received();
   frames_missing_ = sequence_.missing();
@@ -87,12 +110,12 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
   aurora::object_pose_t pose{};
   pose.utime = frame.utime;
   pose.frame_seq = frame.seq;
-  pose.pose_source = pose_source_->kind();
+  pose.pose_source = static_cast<int8_t>(pose_source_->kind());
   pose.keyframe_id = -1;
-  pose.X_CO = geometry::ToLcm(Eigen::Isometry3d::Identity(), frame.utime);
+  pose.X_CO = wire::ToLcm(Eigen::Isometry3d::Identity(), frame.utime);
 
   std::optional<image::Mask8> mask;
-  if (frame.mask_true.width_px > 0) mask = image::DecodeMask(frame.mask_true);
+  if (frame.mask_true.width_px > 0) mask = wire::DecodeMask(frame.mask_true);
   if (mask) {
     pose.visible_area_px = static_cast<int32_t>(
         std::count_if(mask->data.begin(), mask->data.end(), [](uint8_t m) { return m != 0; }));
@@ -100,13 +123,13 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
   PoseInput input;
   input.utime = frame.utime;
   input.seq = frame.seq;
-  if (frame.has_truth) input.X_CO_true = geometry::FromLcm(frame.X_CO_true);
+  if (frame.has_truth) input.X_CO_true = wire::FromLcm(frame.X_CO_true);
   const std::optional<Eigen::Isometry3d> X_CO = pose_source_->Estimate(input);
   if (!X_CO) {
     pose.status = aurora::object_pose_t::STATUS_LOST;
   } else {
     pose.status = aurora::object_pose_t::STATUS_TRACKING;
-    geometry::ToLcm(*X_CO, frame.utime, &pose.X_CO);
+    wire::ToLcm(*X_CO, frame.utime, &pose.X_CO);
     const KeyframeDecision d = keyframe_filter_.Observe(*X_CO, pose.visible_area_px);
     pose.visible_area_fraction = static_cast<float>(d.visible_area_fraction);
     pose.pose_update_rad = static_cast<float>(d.delta_theta_rad);
@@ -115,13 +138,20 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
     pose.is_keyframe = d.is_keyframe;
     if (d.is_keyframe) {
       pose.keyframe_id = keyframe_filter_.keyframes() - 1;
-      context_.bus->Publish(channels::kKeyframe,
-                            MakeKeyframe(frame, mask ? &*mask : nullptr, *X_CO, rig_.X_WC,
-                                         pose.keyframe_id));
+      aurora::keyframe_t kf =
+          MakeKeyframe(frame, mask ? &*mask : nullptr, *X_CO, rig_.X_WC, pose.keyframe_id);
+      context_.bus->Publish(channels::kKeyframe, kf);
       ++keyframes_;
+      if (options_.keyframe_pool_size() > 0) {
+        pool_[pose.keyframe_id] = std::move(kf);
+        while (pool_.size() > static_cast<size_t>(options_.keyframe_pool_size())) {
+          pool_.erase(pool_.begin());
+        }
+      }
     }
   }
-  pose.processing_ms = static_cast<float>(1e3 * (bus::MonotonicSeconds() - t0));
+  pose.num_keyframes = keyframe_filter_.keyframes();
+  pose.processing_ms = static_cast<float>(1e3 * (clock::MonotonicSeconds() - t0));
   context_.bus->Publish(channels::kObjectPose, pose);
 }
 
@@ -132,16 +162,16 @@ aurora::keyframe_t MakeKeyframe(const aurora::rgbd_frame_t& frame, const image::
   kf.utime = frame.utime;
   kf.frame_seq = frame.seq;
   kf.keyframe_id = keyframe_id;
-  geometry::ToLcm(X_CO, frame.utime, &kf.X_CO);
-  geometry::ToLcm(X_WC, frame.utime, &kf.X_WC);
+  wire::ToLcm(X_CO, frame.utime, &kf.X_CO);
+  wire::ToLcm(X_WC, frame.utime, &kf.X_WC);
   kf.depth_intrinsics = frame.depth_intrinsics;
-  image::Depth16 depth = image::DecodeDepth(frame.depth);
+  image::Depth16 depth = wire::DecodeDepth(frame.depth);
   if (mask != nullptr && mask->width == depth.width && mask->height == depth.height) {
     for (size_t i = 0; i < depth.data.size(); ++i) {
       if (mask->data[i] == 0) depth.data[i] = 0;
     }
   }
-  kf.depth = image::EncodeDepth(depth, frame.depth.compression, frame.utime);
+  kf.depth = wire::EncodeDepth(depth, frame.depth.compression, frame.utime);
   kf.has_color = false;
   kf.color = aurora::image_t{};
   kf.color.utime = frame.utime;

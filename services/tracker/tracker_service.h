@@ -1,16 +1,18 @@
 #pragma once
 
+#include <map>
 #include <string>
 
+#include "aurora/keyframe_request_t.hpp"
 #include "aurora/keyframe_t.hpp"
 #include "aurora/object_pose_t.hpp"
 #include "aurora/rgbd_frame_t.hpp"
 #include "common/bus/service_context.h"
 #include "common/config/rig_calibration.h"
-#include "common/image/codecs.h"
-#include "services/tracker/frame_sequence_monitor.h"
-#include "services/tracker/keyframe_filter.h"
-#include "services/tracker/pose_source.h"
+#include "common/image/image.h"
+#include "services/tracker/core/frame_sequence_monitor.h"
+#include "services/tracker/core/keyframe_filter.h"
+#include "services/tracker/core/pose_source.h"
 #include "services/tracker/proto/tracker_options.pb.h"
 
 namespace aurora::tracker {
@@ -30,6 +32,9 @@ std::string CheckFrame(const aurora::rgbd_frame_t& frame);
 // Pose sources: TRUE_POSE (the simulation's truth), TRUE_NOISE (truth with seeded smooth
 // errors); frames without a pose are reported LOST. The mask is the frame's mask_true until
 // segmentation lands with the CAD-free tracker. Frame loss and reordering are counted.
+// Every pose carries the number of keyframes made so far; the last keyframe_pool_size
+// keyframes are kept and sent again when fusion asks (AURORA_KEYFRAME_REQUEST), so a keyframe
+// lost on the bus, sent before fusion listened or before fusion restarted is not lost.
 class TrackerService {
  public:
   TrackerService(const config::TrackerOptions& options, const bus::ServiceContext& context);
@@ -38,6 +43,7 @@ class TrackerService {
 
  private:
   void OnFrame(const aurora::rgbd_frame_t& frame);
+  void OnKeyframeRequest(const aurora::keyframe_request_t& request);
 
   const config::TrackerOptions options_;
   bus::ServiceContext context_;
@@ -45,12 +51,15 @@ class TrackerService {
   std::unique_ptr<PoseSource> pose_source_;
   KeyframeFilter keyframe_filter_;
   FrameSequenceMonitor sequence_;
+  std::map<int32_t, aurora::keyframe_t> pool_;  // by keyframe id: the last ones sent
   int64_t& keyframes_;
   int64_t& frames_received_;
   int64_t& frames_missing_;
   int64_t& frames_out_of_order_;
   int64_t& source_restarts_;
   int64_t& frames_invalid_;
+  int64_t& keyframes_resent_;
+  int64_t& keyframe_requests_unanswerable_;
 };
 
 }  // namespace aurora::tracker

@@ -1,8 +1,8 @@
-#include "common/mesh/manifold_repair.h"
+#include "services/fusion/core/manifold_repair.h"
 
 #include <gtest/gtest.h>
 
-#include "common/mesh/hole_filling.h"
+#include "services/fusion/core/hole_filling.h"
 #include "common/mesh/triangle_mesh.h"
 
 namespace aurora::mesh {

@@ -18,10 +18,10 @@
 #include <utility>
 #include <vector>
 
-#include "common/mesh/hole_filling.h"
+#include "services/fusion/core/hole_filling.h"
 #include "common/mesh/mesh_io.h"
 #include "common/mesh/object_library.h"
-#include "common/mesh/solid_texture.h"
+#include "services/camera/core/solid_texture.h"
 #include "common/mesh/surface_sampling.h"
 #include "common/mesh/triangle_mesh.h"
 

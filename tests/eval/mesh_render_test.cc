@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "common/image/codecs.h"
+#include "common/image/png.h"
 #include "common/mesh/object_library.h"
 
 namespace aurora::eval {

@@ -7,7 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "common/image/codecs.h"
+#include "common/image/png.h"
 
 namespace aurora::eval {
 namespace {

@@ -14,6 +14,7 @@
 #include "aurora/hand_command_t.hpp"
 #include "aurora/hand_state_t.hpp"
 #include "aurora/image_t.hpp"
+#include "aurora/keyframe_request_t.hpp"
 #include "aurora/keyframe_t.hpp"
 #include "aurora/mesh_t.hpp"
 #include "aurora/object_pose_t.hpp"
@@ -93,6 +94,7 @@ void Fill(object_pose_t* m, Rng& r) {
   m->is_keyframe = true;
   m->keyframe_id = I(r);
   m->processing_ms = F(r);
+  m->num_keyframes = I(r);
 }
 void Fill(keyframe_t* m, Rng& r) {
   m->utime = L(r);
@@ -111,6 +113,7 @@ void Fill(point_cloud_t* m, Rng& r) {
   m->frame = point_cloud_t::FRAME_OBJECT;
   m->num_keyframes = I(r);
   m->last_keyframe_id = I(r);
+  m->keyframes_through = I(r);
   const int n = 17;
   m->num_points = m->num_view_dirs = m->num_normals = m->num_colors = n;
   m->p_m.assign(n, std::vector<float>(3));
@@ -159,6 +162,11 @@ void Fill(plan_record_t* m, Rng& r) {
   m->scoring_ms = F(r);
   m->action_mapping_ms = F(r);
   m->total_ms = F(r);
+  m->segment_end_utime = L(r);
+  m->pose_utime = L(r);
+  m->keyframes_wanted = I(r);
+  m->keyframes_used = I(r);
+  m->fallback = plan_record_t::FALLBACK_FUSION_TIMEOUT;
 }
 void Fill(hand_command_t* m, Rng& r) {
   m->utime = L(r);
@@ -166,6 +174,14 @@ void Fill(hand_command_t* m, Rng& r) {
   m->source = S(r);
   m->axis = hand_command_t::AXIS_POS_Z;
   m->segment_duration_s = D(r);
+  m->source_session = L(r);
+}
+void Fill(keyframe_request_t* m, Rng& r) {
+  m->utime = L(r);
+  m->requester = S(r);
+  m->num_ids = 5;
+  m->keyframe_id.resize(5);
+  for (int32_t& id : m->keyframe_id) id = I(r);
 }
 void Fill(hand_state_t* m, Rng& r) {
   m->utime = L(r);
@@ -218,7 +234,7 @@ class RoundTripTest : public ::testing::Test {};
 using AllTypes = ::testing::Types<pose_t, camera_intrinsics_t, image_t, rgbd_frame_t,
                                   object_pose_t, keyframe_t, point_cloud_t, mesh_t,
                                   plan_record_t, hand_command_t, hand_state_t,
-                                  episode_control_t, service_status_t>;
+                                  episode_control_t, service_status_t, keyframe_request_t>;
 TYPED_TEST_SUITE(RoundTripTest, AllTypes);
 
 TYPED_TEST(RoundTripTest, EncodeDecodeEncodeIsIdentical) {
@@ -280,7 +296,7 @@ TEST(LcmTypesTest, EveryLcmFileHasARoundTripTest) {
   for (const char* t : {"pose_t", "camera_intrinsics_t", "image_t", "rgbd_frame_t",
                                "object_pose_t", "keyframe_t", "point_cloud_t", "mesh_t",
                                "plan_record_t", "hand_command_t", "hand_state_t",
-                               "episode_control_t", "service_status_t"}) {
+                               "episode_control_t", "service_status_t", "keyframe_request_t"}) {
     covered.insert(t);
   }
   EXPECT_EQ(files, covered) << "add the new type to AllTypes and give it a Fill()";

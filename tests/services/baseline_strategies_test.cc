@@ -9,12 +9,12 @@
 #include <gtest/gtest.h>
 
 #include "common/config/rig_calibration.h"
-#include "services/planner/occupancy_grid.h"
-#include "services/planner/pb_nbv.h"
-#include "services/planner/predicted_views.h"
-#include "services/planner/random_strategy.h"
-#include "services/planner/strategy.h"
-#include "services/planner/volumetric_ig.h"
+#include "services/planner/core/occupancy_grid.h"
+#include "services/planner/core/pb_nbv.h"
+#include "services/planner/core/predicted_views.h"
+#include "services/planner/core/random_strategy.h"
+#include "services/planner/core/strategy.h"
+#include "services/planner/core/volumetric_ig.h"
 
 namespace aurora::planner {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "common/geometry/pose.h"
+#include "common/wire/pose_wire.h"
 #include "common/testing/service_fixture.h"
 
 namespace aurora::camera {
@@ -31,7 +31,7 @@ TEST_F(CameraServiceTest, PublishesTheConfiguredNumberOfConsistentFrames) {
     ASSERT_TRUE(f.has_truth);
 
     // The truth pose projects to the centroid of the truth mask.
-    const Eigen::Isometry3d X_CO = geometry::FromLcm(f.X_CO_true);
+    const Eigen::Isometry3d X_CO = wire::FromLcm(f.X_CO_true);
     const Eigen::Vector3d p = X_CO.translation();
     const double u = 504.0 * p.x() / p.z() + 332.0;
     const double v = 504.0 * p.y() / p.z() + 326.0;

@@ -1,4 +1,4 @@
-#include "services/camera/dataset_source.h"
+#include "services/camera/core/dataset_source.h"
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -11,7 +11,9 @@
 
 #include "common/config/config_loader.h"
 #include "common/testing/service_fixture.h"
+#include "common/wire/image_wire.h"
 #include "services/camera/camera_service.h"
+#include "common/image/png.h"
 
 namespace aurora::camera {
 namespace {
@@ -140,7 +142,7 @@ TEST_F(DatasetCameraTest, ACorruptFrameMidSequenceIsReportedAndSkipped) {
   EXPECT_EQ((*frames)[1].seq, 2);
   EXPECT_EQ((*frames)[1].source, aurora::rgbd_frame_t::SOURCE_DATASET);
   EXPECT_EQ((*frames)[1].color_intrinsics.fx_px, 50.0);
-  EXPECT_EQ(image::DecodeDepth((*frames)[1].depth).data[0], 700);
+  EXPECT_EQ(wire::DecodeDepth((*frames)[1].depth).data[0], 700);
   EXPECT_EQ(status_->CounterValue("source_errors"), 1);
   std::system(("rm -rf " + dir).c_str());
 }

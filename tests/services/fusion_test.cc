@@ -1,19 +1,21 @@
 // Fusion against the truth: keyframes rendered by the sim camera of the cube at known poses
 // fuse into points on the cube's surface, bounded by the voxel grid, with view directions
 // towards the cameras.
-#include "services/fusion/fusion.h"
+#include "services/fusion/core/fusion.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
 
+#include "aurora/keyframe_request_t.hpp"
 #include "common/config/rig_calibration.h"
 #include "common/mesh/object_library.h"
 #include "common/sim/hand_model.h"
 #include "common/sim/sim_scene.h"
 #include "common/testing/service_fixture.h"
-#include "services/camera/sim_renderer.h"
+#include "common/wire/image_wire.h"
+#include "services/camera/core/sim_renderer.h"
 #include "services/fusion/fusion_service.h"
 
 namespace aurora::fusion {
@@ -141,9 +143,10 @@ TEST_F(FusionServiceBusTest, PublishesTheCloudAfterEachKeyframeWithItsUtime) {
   for (int v = 14; v < 34; ++v) {
     for (int u = 22; u < 42; ++u) depth.data[v * 64 + u] = 550;
   }
-  kf.depth = image::EncodeDepth(depth, aurora::image_t::COMPRESSION_PNG, 777);
+  kf.depth = wire::EncodeDepth(depth, aurora::image_t::COMPRESSION_PNG, 777);
   Publish(channels::kKeyframe, kf);
   aurora::keyframe_t bad = kf;
+  bad.keyframe_id = 5;
   bad.depth_intrinsics.width_px = 65;  // does not match the image
   Publish(channels::kKeyframe, bad);
   ASSERT_TRUE(SpinUntil([&] { return clouds->size() == 1 && status_->CounterValue("keyframes_refused") == 1; }));
@@ -154,6 +157,66 @@ TEST_F(FusionServiceBusTest, PublishesTheCloudAfterEachKeyframeWithItsUtime) {
   ASSERT_GT(c.num_points, 10);
   EXPECT_EQ(c.num_view_dirs, c.num_points);
   for (const auto& p : c.p_m) EXPECT_NEAR(p[2], 0.05, 1e-3);  // z_O = 0.55 - 0.5
+}
+
+aurora::keyframe_t PatchKeyframe(int32_t id, uint16_t depth_mm) {
+  aurora::keyframe_t kf{};
+  kf.utime = 1000 + id;
+  kf.keyframe_id = id;
+  kf.X_CO.q_AB_wxyz[0] = 1;
+  kf.X_CO.p_AB_m[2] = 0.5;
+  kf.depth_intrinsics.width_px = 64;
+  kf.depth_intrinsics.height_px = 48;
+  kf.depth_intrinsics.fx_px = kf.depth_intrinsics.fy_px = 60;
+  kf.depth_intrinsics.cx_px = 32;
+  kf.depth_intrinsics.cy_px = 24;
+  image::Depth16 depth{64, 48, std::vector<uint16_t>(64 * 48, 0)};
+  for (int v = 14; v < 34; ++v) {
+    for (int u = 22; u < 42; ++u) depth.data[v * 64 + u] = depth_mm;
+  }
+  kf.depth = wire::EncodeDepth(depth, aurora::image_t::COMPRESSION_PNG, kf.utime);
+  return kf;
+}
+
+TEST_F(FusionServiceBusTest, EachKeyframeIsIntegratedOnceAndTheCloudSaysWhichItHolds) {
+  auto clouds = Capture<aurora::point_cloud_t>(channels::kFusedCloud);
+  Start("voxel_size_m: 0.002\n");
+  Publish(channels::kKeyframe, PatchKeyframe(0, 550));
+  Publish(channels::kKeyframe, PatchKeyframe(2, 560));  // 1 is missing
+  Publish(channels::kKeyframe, PatchKeyframe(0, 550));  // a repeat
+  ASSERT_TRUE(SpinUntil([&] { return clouds->size() == 2 && status_->CounterValue("keyframes_duplicate") == 1; }));
+  EXPECT_EQ((*clouds)[0].keyframes_through, 1);
+  EXPECT_EQ((*clouds)[1].keyframes_through, 1);  // 0 and 2: not yet all below 3
+  EXPECT_EQ((*clouds)[1].num_keyframes, 2);
+  Publish(channels::kKeyframe, PatchKeyframe(1, 570));
+  ASSERT_TRUE(SpinUntil([&] { return clouds->size() == 3; }));
+  EXPECT_EQ((*clouds)[2].keyframes_through, 3);
+  EXPECT_EQ((*clouds)[2].num_keyframes, 3);
+  EXPECT_EQ((*clouds)[2].utime, 1002);  // the latest keyframe in it, not the last to arrive
+}
+
+TEST_F(FusionServiceBusTest, AsksForKeyframesThePosesAnnounceButThatNeverCame) {
+  auto requests = Capture<aurora::keyframe_request_t>(channels::kKeyframeRequest);
+  auto clouds = Capture<aurora::point_cloud_t>(channels::kFusedCloud);
+  Start("voxel_size_m: 0.002\nkeyframe_request_period_s: 0.05\n");
+  Publish(channels::kKeyframe, PatchKeyframe(1, 550));
+  aurora::object_pose_t pose{};
+  pose.utime = 1003;
+  pose.num_keyframes = 3;  // 0 and 2 were lost (or sent before fusion listened)
+  Publish(channels::kObjectPose, pose);
+  ASSERT_TRUE(SpinUntil([&] { return !requests->empty(); }, 2.0));
+  EXPECT_EQ(requests->front().keyframe_id, (std::vector<int32_t>{0, 2}));
+  EXPECT_EQ(requests->front().num_ids, 2);
+  EXPECT_EQ(requests->front().requester, "fusion");
+  // They come: no more requests after that.
+  Publish(channels::kKeyframe, PatchKeyframe(0, 550));
+  Publish(channels::kKeyframe, PatchKeyframe(2, 550));
+  ASSERT_TRUE(SpinUntil([&] { return clouds->size() == 3; }));
+  EXPECT_EQ(clouds->back().keyframes_through, 3);
+  const size_t asked = requests->size();
+  Spin(0.3);
+  EXPECT_EQ(requests->size(), asked);
+  EXPECT_GE(status_->CounterValue("keyframes_requested"), 2);
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "services/planner/gp.h"
+#include "services/planner/core/gp.h"
 
 #include <random>
 

@@ -1,4 +1,4 @@
-#include "services/hand/safety_layer.h"
+#include "services/hand/core/safety_layer.h"
 
 #include <cmath>
 #include <limits>
@@ -97,6 +97,31 @@ TEST_F(SafetyLayerTest, SequenceIsPerSource) {
   other.source = "teleop";
   EXPECT_TRUE(dut_->Submit(other, kT0).accepted);
   EXPECT_FALSE(dut_->Submit(Command(5, kNegX), kT0).accepted);
+}
+
+TEST_F(SafetyLayerTest, ARestartedSourceStartsItsSequenceAgainAnEarlierRunIsRefused) {
+  HandCommand c = Command(7, kPosZ);
+  c.source_session = 100;
+  ASSERT_TRUE(dut_->Submit(c, kT0).accepted);
+  ASSERT_TRUE(dut_->Submit(Command(0, kStop), kT0).accepted);
+  // The same run again at seq 7: refused as out of sequence.
+  EXPECT_EQ(dut_->Submit(c, kT0).refusal, Refusal::kOutOfSequence);
+  // The planner restarted (a newer session) and counts from 1 again: accepted.
+  HandCommand restarted = Command(1, kNegX);
+  restarted.source_session = 200;
+  ASSERT_TRUE(dut_->Submit(restarted, kT0).accepted) << dut_->last_refusal();
+  ASSERT_TRUE(dut_->Submit(Command(0, kStop), kT0).accepted);
+  // A command of the earlier run, replayed with a fresh time and a higher seq: refused.
+  HandCommand replayed = Command(9, kNegY);
+  replayed.source_session = 100;
+  const Verdict v = dut_->Submit(replayed, kT0);
+  EXPECT_FALSE(v.accepted);
+  EXPECT_EQ(v.refusal, Refusal::kEarlierSession);
+  EXPECT_NE(v.why.find("earlier run of 'planner'"), std::string::npos) << v.why;
+  // The new run goes on at seq 2.
+  restarted.seq = 2;
+  EXPECT_TRUE(dut_->Submit(restarted, kT0).accepted);
+  EXPECT_EQ(dut_->refused(Refusal::kEarlierSession), 1);
 }
 
 TEST_F(SafetyLayerTest, WatchdogStopsWhenTheSourceGoesSilentAndAStopReArms) {

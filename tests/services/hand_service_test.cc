@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
-#include "common/bus/clock.h"
-#include "common/geometry/pose.h"
+#include "common/clock/clock.h"
+#include "common/wire/pose_wire.h"
 #include "common/testing/service_fixture.h"
 
 namespace aurora::hand {
@@ -44,9 +44,9 @@ class HandServiceRealTimeTest : public testing::ServiceFixture<HandService, conf
 TEST_F(HandServiceRealTimeTest, PublishesAtTheControlRateWithJointsTactileAndTruth) {
   auto states = Capture<hand_state_t>(channels::kHandState);
   Start(RealTimeConfig());
-  const double t0 = bus::MonotonicSeconds();
+  const double t0 = clock::MonotonicSeconds();
   Spin(0.5);
-  const double spun_s = bus::MonotonicSeconds() - t0;
+  const double spun_s = clock::MonotonicSeconds() - t0;
   // 100 Hz.
   EXPECT_GE(states->size(), static_cast<size_t>(spun_s * 100 * 0.8));
   EXPECT_LE(states->size(), static_cast<size_t>(spun_s * 100 + 2));
@@ -58,7 +58,7 @@ TEST_F(HandServiceRealTimeTest, PublishesAtTheControlRateWithJointsTactileAndTru
   EXPECT_EQ(s.tick, -1);
   EXPECT_EQ(s.command_seq, -1);
   EXPECT_EQ(s.axis, hand_command_t::AXIS_STOP);
-  EXPECT_NEAR(static_cast<double>(s.utime), static_cast<double>(bus::WallClockUtime()), 2e5);
+  EXPECT_NEAR(static_cast<double>(s.utime), static_cast<double>(clock::WallClockUtime()), 2e5);
   // 16 joints (the hold pose is not all zero) and 16 tactile channels, some in contact.
   double joint_sum = 0;
   for (double q : s.joint_position_rad) joint_sum += std::abs(q);
@@ -68,7 +68,7 @@ TEST_F(HandServiceRealTimeTest, PublishesAtTheControlRateWithJointsTactileAndTru
   EXPECT_GT(contacts, 0);
   // The truth: the object at rest above the palm centre.
   ASSERT_TRUE(s.has_truth);
-  const Eigen::Isometry3d X_WO = geometry::FromLcm(s.X_WO_true);
+  const Eigen::Isometry3d X_WO = wire::FromLcm(s.X_WO_true);
   EXPECT_NEAR(X_WO.translation().head<2>().norm(), 0.0, 1e-12);
   EXPECT_GT(X_WO.translation().z(), 0.01);
   EXPECT_TRUE(X_WO.linear().isApprox(Eigen::Matrix3d::Identity()));
@@ -81,12 +81,12 @@ TEST_F(HandServiceRealTimeTest, ProgressRunsFromZeroToOneOverASegmentAndEndsDone
   auto states = Capture<hand_state_t>(channels::kHandState);
   Start(RealTimeConfig());
   Publish(channels::kHandCommand,
-          Command(1, hand_command_t::AXIS_POS_Z, bus::WallClockUtime(), 0.5));
+          Command(1, hand_command_t::AXIS_POS_Z, clock::WallClockUtime(), 0.5));
   ASSERT_TRUE(SpinUntil([&] { return !states->empty() && states->back().segment_done; }, 3.0));
   // The segment's states: the first that shows the command to the one that ends it.
   size_t first = 0;
   while (states->at(first).command_seq != 1) ++first;
-  const Eigen::Isometry3d X_start = geometry::FromLcm(states->at(first).X_WO_true);
+  const Eigen::Isometry3d X_start = wire::FromLcm(states->at(first).X_WO_true);
   // 0.5 s at 100 Hz: 50 ticks of 10 ms sim time each (whatever the wall clock did).
   const size_t n = states->size() - first;
   EXPECT_EQ(n, 50u);
@@ -104,7 +104,7 @@ TEST_F(HandServiceRealTimeTest, ProgressRunsFromZeroToOneOverASegmentAndEndsDone
   EXPECT_NEAR(states->at(first).segment_progress, 1.0 / 50, 1e-6);
   EXPECT_FLOAT_EQ(states->back().segment_progress, 1.0f);
   // 30 deg/s for 0.5 s about +z (no slip configured), about the object's centre.
-  const Eigen::Isometry3d X_end = geometry::FromLcm(states->back().X_WO_true);
+  const Eigen::Isometry3d X_end = wire::FromLcm(states->back().X_WO_true);
   const Eigen::AngleAxisd turned(X_end.linear() * X_start.linear().transpose());
   EXPECT_NEAR(turned.angle(), 15 * kPi / 180 * 49 / 50, 1e-6);
   EXPECT_NEAR(turned.axis().z(), 1.0, 1e-9);
@@ -115,13 +115,13 @@ TEST_F(HandServiceRealTimeTest, ProgressRunsFromZeroToOneOverASegmentAndEndsDone
   Spin(0.1);
   EXPECT_TRUE(states->back().segment_done);
   EXPECT_EQ(states->back().mode, hand_state_t::MODE_IDLE);
-  EXPECT_TRUE(geometry::FromLcm(states->back().X_WO_true).isApprox(X_end));
+  EXPECT_TRUE(wire::FromLcm(states->back().X_WO_true).isApprox(X_end));
 }
 
 TEST_F(HandServiceRealTimeTest, RefusesBadCommandsCountsThemAndAcceptsTheNextGoodOne) {
   auto states = Capture<hand_state_t>(channels::kHandState);
   Start(RealTimeConfig());
-  const int64_t now = bus::WallClockUtime();
+  const int64_t now = clock::WallClockUtime();
   PublishBytes(channels::kHandCommand, std::vector<uint8_t>(200, 0xA5));
   PublishBytes(channels::kHandCommand, {1, 2, 3});
   Publish(channels::kHandCommand, Command(1, 9, now));                               // bad axis
@@ -165,11 +165,11 @@ TEST_F(HandServiceRealTimeTest, RefusesBadCommandsCountsThemAndAcceptsTheNextGoo
 TEST_F(HandServiceRealTimeTest, WatchdogStopsTheHandWhenTheSourceGoesSilent) {
   auto states = Capture<hand_state_t>(channels::kHandState);
   Start(RealTimeConfig("watchdog_timeout_s: 0.2\n"));
-  const double t0 = bus::MonotonicSeconds();
-  Publish(channels::kHandCommand, Command(1, hand_command_t::AXIS_POS_Z, bus::WallClockUtime(), 5));
+  const double t0 = clock::MonotonicSeconds();
+  Publish(channels::kHandCommand, Command(1, hand_command_t::AXIS_POS_Z, clock::WallClockUtime(), 5));
   ASSERT_TRUE(SpinUntil(
       [&] { return !states->empty() && states->back().mode == hand_state_t::MODE_STOPPED; }));
-  const double stopped_after_s = bus::MonotonicSeconds() - t0;
+  const double stopped_after_s = clock::MonotonicSeconds() - t0;
   EXPECT_GT(stopped_after_s, 0.18);
   EXPECT_LT(stopped_after_s, 0.5);
   const hand_state_t& s = states->back();
@@ -178,15 +178,15 @@ TEST_F(HandServiceRealTimeTest, WatchdogStopsTheHandWhenTheSourceGoesSilent) {
   EXPECT_EQ(s.axis, hand_command_t::AXIS_STOP);
   EXPECT_EQ(status_->CounterValue("watchdog_stops"), 1);
   // The object no longer moves.
-  const Eigen::Isometry3d X_stopped = geometry::FromLcm(s.X_WO_true);
+  const Eigen::Isometry3d X_stopped = wire::FromLcm(s.X_WO_true);
   Spin(0.1);
-  EXPECT_TRUE(geometry::FromLcm(states->back().X_WO_true).isApprox(X_stopped, 0));
+  EXPECT_TRUE(wire::FromLcm(states->back().X_WO_true).isApprox(X_stopped, 0));
   EXPECT_EQ(states->back().mode, hand_state_t::MODE_STOPPED);
 
   // Latched until a STOP; then heartbeats of the source keep a rotation going.
-  Publish(channels::kHandCommand, Command(2, hand_command_t::AXIS_NEG_X, bus::WallClockUtime()));
-  Publish(channels::kHandCommand, Command(3, hand_command_t::AXIS_STOP, bus::WallClockUtime()));
-  Publish(channels::kHandCommand, Command(4, hand_command_t::AXIS_NEG_X, bus::WallClockUtime(), 5));
+  Publish(channels::kHandCommand, Command(2, hand_command_t::AXIS_NEG_X, clock::WallClockUtime()));
+  Publish(channels::kHandCommand, Command(3, hand_command_t::AXIS_STOP, clock::WallClockUtime()));
+  Publish(channels::kHandCommand, Command(4, hand_command_t::AXIS_NEG_X, clock::WallClockUtime(), 5));
   for (int i = 0; i < 10; ++i) {
     aurora::service_status_t heartbeat{};
     heartbeat.service = "test";
@@ -206,11 +206,11 @@ TEST_F(HandServiceRealTimeTest, WatchdogStopsTheHandWhenTheSourceGoesSilent) {
 TEST_F(HandServiceRealTimeTest, EstopRefusesCommandsButAcceptsStop) {
   auto states = Capture<hand_state_t>(channels::kHandState);
   Start(RealTimeConfig());
-  Publish(channels::kHandCommand, Command(1, hand_command_t::AXIS_POS_Z, bus::WallClockUtime(), 5));
+  Publish(channels::kHandCommand, Command(1, hand_command_t::AXIS_POS_Z, clock::WallClockUtime(), 5));
   Spin(0.05);
   dut_->EngageEstop("test line");
-  Publish(channels::kHandCommand, Command(2, hand_command_t::AXIS_NEG_Y, bus::WallClockUtime()));
-  Publish(channels::kHandCommand, Command(3, hand_command_t::AXIS_STOP, bus::WallClockUtime()));
+  Publish(channels::kHandCommand, Command(2, hand_command_t::AXIS_NEG_Y, clock::WallClockUtime()));
+  Publish(channels::kHandCommand, Command(3, hand_command_t::AXIS_STOP, clock::WallClockUtime()));
   Spin(0.1);
   EXPECT_EQ(status_->CounterValue("refused_mode"), 1);
   EXPECT_EQ(status_->CounterValue("commands_accepted"), 2);
@@ -330,7 +330,7 @@ TEST_F(HandServiceLockstepTest, AdvancesOneTickPerAckAndPausesAtTheSegmentsEnd) 
   Publish(channels::kObjectPose, Ack(TickUtime(7)));
   ASSERT_TRUE(SpinUntil([&] { return states->size() == 9; }));
   Publish(channels::kHandCommand,
-          Command(3, hand_command_t::AXIS_NEG_Y, bus::WallClockUtime(), 0.2));
+          Command(3, hand_command_t::AXIS_NEG_Y, clock::WallClockUtime(), 0.2));
   Publish(channels::kObjectPose, Ack(TickUtime(8)));
   ASSERT_TRUE(SpinUntil([&] { return states->size() == 10; }));
   EXPECT_EQ(states->back().commands_refused, 1);
@@ -344,9 +344,9 @@ TEST_F(HandServiceLockstepTest, TimesOutWithAClearStatusWhenNobodyAcks) {
   Start(LockstepConfig());
   Publish(channels::kHandCommand, Command(1, hand_command_t::AXIS_POS_Z, kStartUtime, 1.0));
   ASSERT_TRUE(SpinUntil([&] { return !states->empty(); }));
-  const double t0 = bus::MonotonicSeconds();
+  const double t0 = clock::MonotonicSeconds();
   ASSERT_TRUE(SpinUntil([&] { return states->size() == 2; }, 2.0));
-  const double waited_s = bus::MonotonicSeconds() - t0;
+  const double waited_s = clock::MonotonicSeconds() - t0;
   EXPECT_GT(waited_s, 0.35);
   EXPECT_LT(waited_s, 0.8);
   EXPECT_EQ(states->back().tick, 1);

@@ -1,10 +1,10 @@
-#include "services/tracker/keyframe_filter.h"
+#include "services/tracker/core/keyframe_filter.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
-#include "services/tracker/pose_source.h"
+#include "services/tracker/core/pose_source.h"
 
 namespace aurora::tracker {
 namespace {

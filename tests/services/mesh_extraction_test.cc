@@ -1,4 +1,4 @@
-#include "services/fusion/mesh_extraction.h"
+#include "services/fusion/core/mesh_extraction.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "services/planner/nbv_to_action.h"
+#include "services/planner/core/nbv_to_action.h"
 
 #include <cmath>
 

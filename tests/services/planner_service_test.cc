@@ -28,17 +28,24 @@ class PlannerServiceTest : public testing::ServiceFixture<PlannerService, config
     Publish(channels::kHandState, s);
     Spin(0.02);
   }
-  void Keyframe(int64_t utime) {
+  // The tracker's pose of the frame at `utime`, `keyframes` made up to it.
+  void Pose(int64_t utime, int32_t keyframes, bool is_keyframe = false) {
     aurora::object_pose_t p{};
     p.utime = utime;
-    p.is_keyframe = true;
+    p.status = aurora::object_pose_t::STATUS_TRACKING;
+    p.X_CO.q_AB_wxyz[0] = 1;
+    p.is_keyframe = is_keyframe;
+    p.num_keyframes = keyframes;
     Publish(channels::kObjectPose, p);
     Spin(0.02);
   }
-  void Cloud(int64_t utime, int points) {
+  // Fusion's cloud of keyframes 0 .. through-1.
+  void Cloud(int64_t utime, int points, int32_t through) {
     aurora::point_cloud_t c{};
     c.utime = utime;
     c.num_points = points;
+    c.keyframes_through = through;
+    c.num_keyframes = through;
     c.p_m.assign(points, std::vector<float>(3, 0.0f));  // lcm-gen encodes num_points entries
     Publish(channels::kFusedCloud, c);
     Spin(0.02);
@@ -50,32 +57,46 @@ class PlannerServiceTest : public testing::ServiceFixture<PlannerService, config
 
 constexpr int64_t kS = 1000000;  // one second in us
 
-TEST_F(PlannerServiceTest, FixedScheduleWaitsForFusionAndStopsAtTheBudget) {
+TEST_F(PlannerServiceTest, FixedScheduleWaitsForThePoseAndFusionAndStopsAtTheBudget) {
   Start("strategy: \"fixed\"\nbudget_s: 12\nsegment_duration_s: 6\n");
-  HandState(100 * kS, -1, false);  // autostart: the first action at once
+  HandState(100 * kS, -1, false);  // autostart: the first action once the first frame is in
+  EXPECT_TRUE(commands_->empty());
+  Pose(100 * kS, 1, true);
+  EXPECT_TRUE(commands_->empty());  // keyframe 0 is not fused yet
+  Cloud(100 * kS, 50, 1);
   ASSERT_EQ(commands_->size(), 1u);
   EXPECT_EQ((*commands_)[0].axis, aurora::hand_command_t::AXIS_POS_Z);
   EXPECT_EQ((*commands_)[0].source, "planner");
+  EXPECT_GT((*commands_)[0].source_session, 0);  // a restarted planner is told apart
   EXPECT_EQ((*commands_)[0].utime, 100 * kS);  // stamped with the hand's clock
   EXPECT_DOUBLE_EQ((*commands_)[0].segment_duration_s, 6.0);
   ASSERT_EQ(records_->size(), 1u);
   EXPECT_EQ((*records_)[0].step, 0);
   EXPECT_EQ((*records_)[0].planner, "fixed");
   EXPECT_EQ((*records_)[0].num_actions, 3);
+  EXPECT_EQ((*records_)[0].keyframes_wanted, 1);
+  EXPECT_EQ((*records_)[0].keyframes_used, 1);
+  EXPECT_EQ((*records_)[0].pose_utime, 100 * kS);
+  EXPECT_EQ((*records_)[0].fallback, aurora::plan_record_t::FALLBACK_NONE);
 
-  // The segment ends, but the last keyframe is not fused yet: no plan.
-  Keyframe(105 * kS);
+  // The segment ends; the plan waits for the pose of the frame at the end, which says that
+  // 2 keyframes exist, and for fusion's cloud of both.
+  Pose(105 * kS, 2, true);
   HandState(106 * kS, 1, true);
   EXPECT_EQ(commands_->size(), 1u);
-  EXPECT_EQ(status_->CounterValue("waits_for_fusion"), 1);
-  Cloud(104 * kS, 100);  // an older cloud: still behind
+  EXPECT_EQ(status_->CounterValue("waits_for_fusion"), 2);  // the start's wait and this one
+  Pose(106 * kS, 2);
   EXPECT_EQ(commands_->size(), 1u);
-  Cloud(105 * kS, 200);  // caught up: the next action of Z-X-Y-Z-X
+  Cloud(100 * kS, 100, 1);  // an older cloud: still behind
+  EXPECT_EQ(commands_->size(), 1u);
+  Cloud(105 * kS, 200, 2);  // caught up: the next action of Z-X-Y-Z-X
   ASSERT_EQ(commands_->size(), 2u);
   EXPECT_EQ((*commands_)[1].axis, aurora::hand_command_t::AXIS_NEG_X);
   EXPECT_EQ((*commands_)[1].seq, 2);
   EXPECT_EQ(records_->back().cloud_points, 200);
   EXPECT_EQ(records_->back().utime, 105 * kS);
+  EXPECT_EQ(records_->back().segment_end_utime, 106 * kS);
+  EXPECT_EQ(records_->back().pose_utime, 106 * kS);
 
   // A state for another command's end, or one not yet done, changes nothing.
   HandState(108 * kS, 1, true);
@@ -84,6 +105,7 @@ TEST_F(PlannerServiceTest, FixedScheduleWaitsForFusionAndStopsAtTheBudget) {
 
   // The second segment ends at 12 s = the budget: STOP and the episode's end.
   HandState(112 * kS, 2, true);
+  Pose(112 * kS, 2);
   ASSERT_EQ(commands_->size(), 3u);
   EXPECT_EQ((*commands_)[2].axis, aurora::hand_command_t::AXIS_STOP);
   ASSERT_FALSE(episodes_->empty());
@@ -92,15 +114,39 @@ TEST_F(PlannerServiceTest, FixedScheduleWaitsForFusionAndStopsAtTheBudget) {
   // And nothing more after it.
   HandState(113 * kS, 3, true);
   EXPECT_EQ(commands_->size(), 3u);
+  EXPECT_EQ(status_->CounterValue("fallback_plans"), 0);
+}
+
+TEST_F(PlannerServiceTest, ALostKeyframeDoesNotStallTheEpisodeThePlanSaysItFellBack) {
+  Start("strategy: \"fixed\"\nbudget_s: 12\nsegment_duration_s: 6\nwait_timeout_s: 0.3\n");
+  HandState(100 * kS, -1, false);
+  Pose(100 * kS, 1, true);  // keyframe 0 exists, but fusion never integrates it
+  EXPECT_TRUE(commands_->empty());
+  ASSERT_TRUE(SpinUntil([&] { return commands_->size() == 1; }, 3.0));
+  EXPECT_EQ((*commands_)[0].axis, aurora::hand_command_t::AXIS_POS_Z);
+  ASSERT_EQ(records_->size(), 1u);
+  EXPECT_EQ((*records_)[0].fallback, aurora::plan_record_t::FALLBACK_FUSION_TIMEOUT);
+  EXPECT_EQ((*records_)[0].keyframes_wanted, 1);
+  EXPECT_EQ((*records_)[0].keyframes_used, 0);
+  EXPECT_EQ(status_->CounterValue("fallback_plans"), 1);
+  // No pose at all after the next segment's end: the latest one, after the timeout.
+  HandState(106 * kS, 1, true);
+  ASSERT_TRUE(SpinUntil([&] { return commands_->size() == 2; }, 3.0));
+  EXPECT_EQ(records_->back().fallback, aurora::plan_record_t::FALLBACK_POSE_TIMEOUT);
+  EXPECT_EQ(records_->back().pose_utime, 100 * kS);
+  EXPECT_EQ(status_->CounterValue("fallback_plans"), 2);
 }
 
 TEST_F(PlannerServiceTest, SingleAxisBaselineAndScores) {
   Start("strategy: \"y\"\nbudget_s: 30\nsegment_duration_s: 6\n");
   HandState(0, -1, false);
+  Pose(0, 0);  // no keyframe yet: the empty cloud is all there is to wait for
   HandState(6 * kS, 1, true);
+  Pose(6 * kS, 0);
   ASSERT_EQ(commands_->size(), 2u);
   for (const auto& c : *commands_) EXPECT_EQ(c.axis, aurora::hand_command_t::AXIS_NEG_Y);
   const auto& r = records_->back();
+  ASSERT_EQ(r.num_actions, 3);
   for (int i = 0; i < r.num_actions; ++i) {
     EXPECT_EQ(r.score[i], r.action[i] == aurora::hand_command_t::AXIS_NEG_Y ? 1.0f : 0.0f);
   }
@@ -109,6 +155,7 @@ TEST_F(PlannerServiceTest, SingleAxisBaselineAndScores) {
 TEST_F(PlannerServiceTest, WithoutAutostartItWaitsForAnEpisodeStart) {
   Start("strategy: \"z\"\nbudget_s: 30\nsegment_duration_s: 6\nautostart: false\n");
   HandState(5 * kS, -1, false);
+  Pose(5 * kS, 0);
   EXPECT_TRUE(commands_->empty());
   aurora::episode_control_t start{};
   start.command = aurora::episode_control_t::COMMAND_START;
@@ -118,6 +165,7 @@ TEST_F(PlannerServiceTest, WithoutAutostartItWaitsForAnEpisodeStart) {
   ASSERT_EQ(commands_->size(), 1u);
   EXPECT_EQ((*commands_)[0].utime, 5 * kS);
   HandState(11 * kS, 1, true);  // 6 s: the budget of the START
+  Pose(11 * kS, 0);
   EXPECT_EQ(commands_->back().axis, aurora::hand_command_t::AXIS_STOP);
 }
 
@@ -135,6 +183,7 @@ TEST_F(PlannerServiceTest, RayGpisStartsWithPlusZThenPlansOnTheCloudWithDiagnost
   Start("strategy: \"ray-gpis\"\nbudget_s: 30\nsegment_duration_s: 6\n"
         "rig_calibration_file: \"rig_calibration.pbtxt\"\nray_gpis { num_directions: 256 }\n");
   HandState(0, -1, false);  // no cloud yet: the paper's first action
+  Pose(0, 0);
   ASSERT_EQ(commands_->size(), 1u);
   EXPECT_EQ((*commands_)[0].axis, aurora::hand_command_t::AXIS_POS_Z);
   EXPECT_EQ((*records_)[0].planner, "ray-gpis");
@@ -149,9 +198,11 @@ TEST_F(PlannerServiceTest, RayGpisStartsWithPlusZThenPlansOnTheCloudWithDiagnost
                      static_cast<float>(0.04 * z)});
   }
   c.num_points = static_cast<int32_t>(c.p_m.size());
+  c.keyframes_through = 1;
   Publish(channels::kFusedCloud, c);
   Spin(0.02);
   HandState(6 * kS, 1, true);
+  Pose(6 * kS, 1);
   ASSERT_EQ(commands_->size(), 2u);
   const auto& r = records_->back();
   EXPECT_EQ(r.step, 1);

@@ -1,4 +1,4 @@
-#include "services/planner/ray_gpis.h"
+#include "services/planner/core/ray_gpis.h"
 
 #include <cmath>
 

@@ -6,13 +6,14 @@
 #include <gtest/gtest.h>
 
 #include "common/config/rig_calibration.h"
-#include "common/geometry/pose.h"
+#include "common/wire/image_wire.h"
+#include "common/wire/pose_wire.h"
 #include "common/mesh/object_library.h"
 #include "common/sim/hand_model.h"
 #include "common/sim/sim_scene.h"
 #include "services/camera/camera_service.h"
-#include "services/camera/depth_noise.h"
-#include "services/camera/sim_renderer.h"
+#include "services/camera/core/depth_noise.h"
+#include "services/camera/core/sim_renderer.h"
 
 namespace aurora::camera {
 namespace {
@@ -210,13 +211,13 @@ TEST_F(SimCameraTest, TheWireFrameRoundTripsPoseAndImagesCompressed) {
   EXPECT_EQ(msg.color.compression, aurora::image_t::COMPRESSION_JPEG);
   EXPECT_EQ(msg.depth.compression, aurora::image_t::COMPRESSION_PNG);
   EXPECT_LT(msg.getEncodedSize(), 600000);  // vs 2.2 MB raw
-  EXPECT_EQ(image::DecodeDepth(msg.depth).data, f.depth.data);  // lossless
-  EXPECT_EQ(image::DecodeMask(msg.mask_true).data, f.mask.data);
-  const image::Rgb8 colour = image::DecodeRgb(msg.color);
+  EXPECT_EQ(wire::DecodeDepth(msg.depth).data, f.depth.data);  // lossless
+  EXPECT_EQ(wire::DecodeMask(msg.mask_true).data, f.mask.data);
+  const image::Rgb8 colour = wire::DecodeRgb(msg.color);
   double err = 0;
   for (size_t i = 0; i < colour.data.size(); ++i) err += std::abs(colour.data[i] - f.color.data[i]);
   EXPECT_LT(err / colour.data.size(), 4.0);  // JPEG q90: a few grey levels
-  EXPECT_TRUE(geometry::FromLcm(msg.X_CO_true).isApprox(f.X_CO, 1e-9));
+  EXPECT_TRUE(wire::FromLcm(msg.X_CO_true).isApprox(f.X_CO, 1e-9));
 }
 
 TEST(DepthNoiseTest, RangeIncidenceAndFlyingPixels) {

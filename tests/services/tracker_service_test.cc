@@ -3,11 +3,11 @@
 #include <gtest/gtest.h>
 
 #include "common/config/rig_calibration.h"
-#include "common/image/codecs.h"
+#include "common/wire/image_wire.h"
 #include "common/geometry/pose.h"
 #include "common/testing/service_fixture.h"
 #include "services/camera/camera_service.h"
-#include "services/camera/test_pattern_source.h"
+#include "services/camera/core/test_pattern_source.h"
 
 namespace aurora::tracker {
 namespace {
@@ -99,8 +99,8 @@ TEST_F(TrackerServiceTest, KeyframesCarryThePoseAndTheMaskedDepthBeforeThePose) 
   const aurora::rgbd_frame_t frame = Frame(3);
   EXPECT_EQ(kf.utime, frame.utime);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(kf.X_CO.p_AB_m[i], frame.X_CO_true.p_AB_m[i]);
-  const image::Depth16 depth = image::DecodeDepth(kf.depth);
-  const image::Mask8 mask = image::DecodeMask(frame.mask_true);
+  const image::Depth16 depth = wire::DecodeDepth(kf.depth);
+  const image::Mask8 mask = wire::DecodeMask(frame.mask_true);
   int inside = 0;
   for (size_t i = 0; i < depth.data.size(); ++i) {
     if (mask.data[i]) {
@@ -128,6 +128,31 @@ TEST(FrameSequenceMonitorTest, ARestartAtZeroIsARestartNotReordering) {
   EXPECT_EQ(m.restarts(), 1);
   EXPECT_EQ(m.out_of_order(), 0);
   EXPECT_EQ(m.missing(), 0);
+}
+
+TEST_F(TrackerServiceTest, PosesCountTheKeyframesAndAskedForKeyframesAreSentAgain) {
+  auto keyframes = Capture<aurora::keyframe_t>(channels::kKeyframe);
+  auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
+  Start(std::string(kConfig) + "keyframe_filter { tau_E: 1 tau_T_m: 1 }\nkeyframe_pool_size: 2\n");
+  for (int64_t seq = 0; seq < 7; ++seq) Publish(channels::kRgbd, Frame(seq));
+  ASSERT_TRUE(SpinUntil([&] { return poses->size() == 7; }));
+  ASSERT_EQ(keyframes->size(), 3u);  // frames 0, 3, 6
+  std::vector<int32_t> counts;
+  for (const auto& p : *poses) counts.push_back(p.num_keyframes);
+  EXPECT_EQ(counts, (std::vector<int32_t>{1, 1, 1, 2, 2, 2, 3}));
+
+  aurora::keyframe_request_t request{};
+  request.requester = "fusion";
+  request.keyframe_id = {1, 0, 2};  // 0 has left the pool of 2
+  request.num_ids = 3;
+  Publish(channels::kKeyframeRequest, request);
+  ASSERT_TRUE(SpinUntil([&] { return keyframes->size() == 5; }));
+  EXPECT_EQ((*keyframes)[3].keyframe_id, 1);
+  EXPECT_EQ((*keyframes)[3].frame_seq, 3);
+  EXPECT_EQ((*keyframes)[3].depth.data, (*keyframes)[1].depth.data);  // the same keyframe
+  EXPECT_EQ((*keyframes)[4].keyframe_id, 2);
+  EXPECT_EQ(status_->CounterValue("keyframes_resent"), 2);
+  EXPECT_EQ(status_->CounterValue("keyframe_ids_not_in_pool"), 1);
 }
 
 }  // namespace

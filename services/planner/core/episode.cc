@@ -1,0 +1,111 @@
+#include "services/planner/core/episode.h"
+
+#include <algorithm>
+#include <utility>
+
+namespace aurora::planner {
+
+Episode::Episode(const Options& options)
+    : options_(options), empty_cloud_(std::make_shared<const CloudSnapshot>()) {}
+
+void Episode::Start(int64_t utime, double budget_s, double now_s) {
+  active_ = true;
+  budget_s_ = budget_s;
+  start_utime_ = utime;
+  step_ = 0;
+  pending_seq_ = -1;
+  awaiting_ = true;  // the first action: as soon as the first frame is in
+  awaiting_since_s_ = now_s;
+  segment_end_utime_ = utime;
+}
+
+void Episode::Stop() {
+  active_ = false;
+  awaiting_ = false;
+  pending_seq_ = -1;
+}
+
+void Episode::OnCommanded(int64_t seq) { pending_seq_ = seq; }
+
+void Episode::OnHandState(int64_t utime, int64_t command_seq, bool segment_done, double now_s) {
+  if (!active_ || pending_seq_ < 0 || command_seq != pending_seq_ || !segment_done) return;
+  pending_seq_ = -1;
+  awaiting_ = true;
+  awaiting_since_s_ = now_s;
+  segment_end_utime_ = utime;
+}
+
+void Episode::OnPose(PoseSnapshot pose) {
+  auto p = std::make_shared<const PoseSnapshot>(std::move(pose));
+  // Kept in utime order (UDP may reorder); a repeated frame replaces the older copy.
+  auto it = std::lower_bound(poses_.begin(), poses_.end(), p->utime,
+                             [](const auto& a, int64_t t) { return a->utime < t; });
+  if (it != poses_.end() && (*it)->utime == p->utime) {
+    *it = std::move(p);
+  } else {
+    poses_.insert(it, std::move(p));
+  }
+  while (poses_.size() > options_.pose_history) poses_.pop_front();
+}
+
+void Episode::OnCloud(CloudSnapshot cloud) {
+  const int32_t through = cloud.keyframes_through;
+  clouds_[through] = std::make_shared<const CloudSnapshot>(std::move(cloud));
+  while (clouds_.size() > options_.cloud_history) clouds_.erase(clouds_.begin());
+}
+
+std::shared_ptr<const PoseSnapshot> Episode::latest_pose() const {
+  return poses_.empty() ? nullptr : poses_.back();
+}
+
+std::shared_ptr<const CloudSnapshot> Episode::latest_cloud() const {
+  return clouds_.empty() ? empty_cloud_ : clouds_.rbegin()->second;
+}
+
+std::shared_ptr<const PoseSnapshot> Episode::FirstPoseAtOrAfter(int64_t utime) const {
+  auto it = std::lower_bound(poses_.begin(), poses_.end(), utime,
+                             [](const auto& a, int64_t t) { return a->utime < t; });
+  return it == poses_.end() ? nullptr : *it;
+}
+
+std::shared_ptr<const CloudSnapshot> Episode::CloudOf(int32_t keyframes) const {
+  if (keyframes <= 0) return empty_cloud_;
+  // The cloud of exactly these keyframes; if fusion is already past them and that one was
+  // not kept, the first one after.
+  auto it = clouds_.lower_bound(keyframes);
+  return it == clouds_.end() ? nullptr : it->second;
+}
+
+Episode::Step Episode::Next(double now_s) {
+  Step s;
+  if (!active_ || !awaiting_) return s;
+  s.step = step_;
+  s.segment_end_utime = segment_end_utime_;
+  const bool timed_out = now_s - awaiting_since_s_ >= options_.wait_timeout_s;
+
+  s.pose = FirstPoseAtOrAfter(segment_end_utime_);
+  if (!s.pose) {
+    if (!timed_out) return s;
+    s.fallback = PlanFallback::kPoseTimeout;
+    s.pose = latest_pose();
+  }
+  s.keyframes_wanted = s.pose ? s.pose->keyframes : -1;
+  s.cloud = CloudOf(std::max(0, s.keyframes_wanted));
+  if (!s.cloud) {
+    if (!timed_out) return s;
+    if (s.fallback == PlanFallback::kNone) s.fallback = PlanFallback::kFusionTimeout;
+    s.cloud = latest_cloud();
+  }
+
+  awaiting_ = false;
+  if ((segment_end_utime_ - start_utime_) * 1e-6 + 1e-6 >= budget_s_) {
+    s.kind = Kind::kEnd;
+    active_ = false;
+    return s;
+  }
+  s.kind = Kind::kPlan;
+  ++step_;
+  return s;
+}
+
+}  // namespace aurora::planner

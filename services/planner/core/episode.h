@@ -1,0 +1,111 @@
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace aurora::planner {
+
+// A fused cloud as the planner keeps it: every keyframe with id < keyframes_through is in it.
+struct CloudSnapshot {
+  int64_t utime = -1;              // of the last keyframe integrated
+  int32_t keyframes_through = 0;   // keyframes 0 .. keyframes_through-1 are integrated
+  int32_t num_points = 0;
+  std::vector<Eigen::Vector3f> points_O;
+  std::vector<Eigen::Vector3f> view_dirs_O;
+};
+
+// A tracker pose as the planner keeps it.
+struct PoseSnapshot {
+  int64_t utime = -1;
+  int32_t keyframes = 0;  // keyframes the tracker had made up to and including this frame
+  Eigen::Isometry3d X_CO = Eigen::Isometry3d::Identity();
+};
+
+// Why a plan was made on less than the data it waits for (DESIGN.md §3: a decision made on a
+// fallback says so). Values are plan_record_t's FALLBACK_*.
+enum class PlanFallback : int8_t {
+  kNone = 0,
+  kPoseTimeout = 1,    // no pose at or after the segment end came in time: the latest pose
+  kFusionTimeout = 2,  // fusion had not integrated the keyframes up to it in time: the latest cloud
+};
+
+// The planner's episode logic, without the bus (DESIGN.md §3):
+// - an episode starts at Start(); its first action is planned at once;
+// - after every segment the plan waits for (1) the tracker's pose of the first frame at or
+//   after the segment's end, which also says how many keyframes K were made up to it, and
+//   (2) fusion's cloud of exactly keyframes 0..K-1 — so the decision depends on data, not on
+//   the machine's speed, and a real-time run replays exactly;
+// - each wait is bounded (wait_timeout_s on the monotonic clock, counted from the moment the
+//   segment end was seen): then it plans on the latest pose / cloud and says so;
+// - at the budget (rig time since the start) the episode ends.
+// Poses and clouds are kept in short histories, so ones that came before the segment end was
+// reported still count.
+class Episode {
+ public:
+  struct Options {
+    double wait_timeout_s = 5.0;
+    size_t pose_history = 512;   // ~17 s at 30 Hz
+    size_t cloud_history = 16;
+  };
+  explicit Episode(const Options& options);
+
+  enum class Kind { kWait, kPlan, kEnd };
+  struct Step {
+    Kind kind = Kind::kWait;
+    int step = 0;                                // the plan's index in the episode
+    int64_t segment_end_utime = 0;               // the time the plan is for
+    PlanFallback fallback = PlanFallback::kNone;
+    std::shared_ptr<const PoseSnapshot> pose;    // may be null: no pose at all yet
+    std::shared_ptr<const CloudSnapshot> cloud;  // never null (empty before any keyframe)
+    int32_t keyframes_wanted = 0;                // K (-1: unknown, no pose)
+  };
+
+  // Events. `utime` is rig time from the messages; `now_s` the monotonic clock, used only
+  // to bound the waits.
+  void Start(int64_t utime, double budget_s, double now_s);
+  void Stop();
+  void OnCommanded(int64_t seq);  // a rotation command was sent
+  void OnHandState(int64_t utime, int64_t command_seq, bool segment_done, double now_s);
+  void OnPose(PoseSnapshot pose);
+  void OnCloud(CloudSnapshot cloud);
+
+  // What to do now: kPlan and kEnd come once per segment end; after kPlan the caller commands
+  // and calls OnCommanded(). Call after every event and from a timer (for the timeouts).
+  Step Next(double now_s);
+
+  bool active() const { return active_; }
+  bool awaiting_plan() const { return awaiting_; }
+  int step() const { return step_; }
+  int64_t start_utime() const { return start_utime_; }
+  double budget_s() const { return budget_s_; }
+  int64_t segment_end_utime() const { return segment_end_utime_; }
+  // The latest pose and cloud (for diagnostics and the episode's end).
+  std::shared_ptr<const PoseSnapshot> latest_pose() const;
+  std::shared_ptr<const CloudSnapshot> latest_cloud() const;
+
+ private:
+  std::shared_ptr<const PoseSnapshot> FirstPoseAtOrAfter(int64_t utime) const;
+  std::shared_ptr<const CloudSnapshot> CloudOf(int32_t keyframes) const;
+
+  const Options options_;
+  bool active_ = false;
+  bool awaiting_ = false;       // a segment end (or the start) waits for its plan
+  double awaiting_since_s_ = 0;
+  double budget_s_ = 0;
+  int64_t start_utime_ = 0;
+  int64_t segment_end_utime_ = 0;
+  int64_t pending_seq_ = -1;    // the command being executed
+  int step_ = 0;
+  std::deque<std::shared_ptr<const PoseSnapshot>> poses_;
+  std::map<int32_t, std::shared_ptr<const CloudSnapshot>> clouds_;  // by keyframes_through
+  std::shared_ptr<const CloudSnapshot> empty_cloud_;
+};
+
+}  // namespace aurora::planner

@@ -1,0 +1,407 @@
+#include "services/planner/core/ray_gpis.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Eigenvalues>
+
+#include "services/planner/core/gp.h"
+#include "common/geometry/point_index.h"
+
+namespace aurora::planner {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Gauss-Legendre nodes and weights on [-1, 1], 1 to 5 points.
+void GaussLegendre(int n, std::vector<double>* x, std::vector<double>* w) {
+  switch (n) {
+    case 1: *x = {0.0}; *w = {2.0}; break;
+    case 2: *x = {-0.5773502691896258, 0.5773502691896258}; *w = {1.0, 1.0}; break;
+    case 3: *x = {-0.7745966692414834, 0.0, 0.7745966692414834};
+            *w = {0.5555555555555556, 0.8888888888888888, 0.5555555555555556}; break;
+    case 4: *x = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563, 0.8611363115940526};
+            *w = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461, 0.3478548451374538};
+            break;
+    default: *x = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831,
+                   0.9061798459386640};
+             *w = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
+                   0.4786286704993665, 0.2369268850561891};
+  }
+}
+
+// The median distance from a point of P_t to its nearest other point, over an even stride of
+// at most `max_samples` points (0: all).
+double MedianSpacing(const std::vector<Eigen::Vector3f>& points, const PointIndex& index,
+                     int max_samples) {
+  if (points.size() < 2) return 0;
+  const size_t stride =
+      max_samples > 0 ? std::max<size_t>(1, points.size() / static_cast<size_t>(max_samples)) : 1;
+  std::vector<float> d;
+  std::vector<uint32_t> nn;
+  std::vector<float> nn_d2;
+  for (size_t i = 0; i < points.size(); i += stride) {
+    index.KNearest(points[i], 2, &nn, &nn_d2);
+    d.push_back(std::sqrt(nn_d2.back()));  // the first is the point itself
+  }
+  auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+  std::nth_element(d.begin(), mid, d.end());
+  return *mid;
+}
+
+}  // namespace
+
+namespace {
+
+// Cube-map cells: the face of the largest component, then the other two components over it.
+constexpr int kCubeSide = 16;
+constexpr int kNumCubeCells = 6 * kCubeSide * kCubeSide;
+
+size_t CubeCell(const Eigen::Vector3d& w) {
+  const Eigen::Vector3d a = w.cwiseAbs();
+  int axis = 0;
+  if (a.y() > a[axis]) axis = 1;
+  if (a.z() > a[axis]) axis = 2;
+  const int face = 2 * axis + (w[axis] < 0 ? 1 : 0);
+  const double inv = 1.0 / a[axis];
+  const double s = w[(axis + 1) % 3] * inv, t = w[(axis + 2) % 3] * inv;  // in [-1, 1]
+  const int i = std::min(kCubeSide - 1, static_cast<int>((s + 1) * 0.5 * kCubeSide));
+  const int j = std::min(kCubeSide - 1, static_cast<int>((t + 1) * 0.5 * kCubeSide));
+  return static_cast<size_t>((face * kCubeSide + i) * kCubeSide + j);
+}
+
+Eigen::Vector3d CubeCellPoint(int face, double s, double t) {
+  Eigen::Vector3d w;
+  const int axis = face / 2;
+  w[axis] = face % 2 == 0 ? 1.0 : -1.0;
+  w[(axis + 1) % 3] = s;
+  w[(axis + 2) % 3] = t;
+  return w.normalized();
+}
+
+}  // namespace
+
+DirectionGrid::DirectionGrid(const std::vector<Eigen::Vector3d>& u) : u_(u) {
+  lists_.assign(static_cast<size_t>(kNumCubeCells * kNumClasses), {});
+  for (int face = 0; face < 6; ++face) {
+    for (int i = 0; i < kCubeSide; ++i) {
+      for (int j = 0; j < kCubeSide; ++j) {
+        const double s0 = -1 + 2.0 * i / kCubeSide, s1 = -1 + 2.0 * (i + 1) / kCubeSide;
+        const double t0 = -1 + 2.0 * j / kCubeSide, t1 = -1 + 2.0 * (j + 1) / kCubeSide;
+        const Eigen::Vector3d centre = CubeCellPoint(face, 0.5 * (s0 + s1), 0.5 * (t0 + t1));
+        double cell_radius = 0;  // the cell is the spherical quad of its corners
+        for (double s : {s0, s1}) {
+          for (double t : {t0, t1}) {
+            const double c = std::clamp(centre.dot(CubeCellPoint(face, s, t)), -1.0, 1.0);
+            cell_radius = std::max(cell_radius, std::acos(c));
+          }
+        }
+        const size_t cell = static_cast<size_t>((face * kCubeSide + i) * kCubeSide + j);
+        for (int k = 0; k < kNumClasses; ++k) {
+          const double reach = std::min(kPi, ClassAngle(k) + cell_radius + 1e-6);
+          auto& list = lists_[cell * kNumClasses + static_cast<size_t>(k)];
+          for (size_t r = 0; r < u.size(); ++r) {
+            if (centre.dot(u[r]) >= std::cos(reach)) list.push_back(static_cast<uint32_t>(r));
+          }
+        }
+      }
+    }
+  }
+  all_.resize(u.size());
+  for (size_t r = 0; r < u.size(); ++r) all_[r] = static_cast<uint32_t>(r);
+}
+
+double DirectionGrid::ClassAngle(int k) { return 2.5 * kPi / 180 * (1 << k); }
+
+const std::vector<uint32_t>& DirectionGrid::Candidates(const Eigen::Vector3d& w, double rho,
+                                                       double radius) const {
+  // The ball's angular radius alpha = asin(radius / rho); the smallest class that holds it.
+  const double sin_alpha = radius / rho;
+  for (int k = 0; k < kNumClasses; ++k) {
+    if (ClassAngle(k) < kPi / 2 && sin_alpha <= std::sin(ClassAngle(k))) {
+      return lists_[CubeCell(w) * kNumClasses + static_cast<size_t>(k)];
+    }
+  }
+  return all_;  // alpha beyond the largest class, or the ball holds c
+}
+
+std::vector<Eigen::Vector3d> FibonacciDirections(int n) {
+  std::vector<Eigen::Vector3d> u(static_cast<size_t>(std::max(n, 0)));
+  const double golden_angle = kPi * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - (2.0 * i + 1.0) / n;
+    const double rho = std::sqrt(std::max(0.0, 1.0 - z * z));
+    const double phi = golden_angle * i;
+    u[static_cast<size_t>(i)] = Eigen::Vector3d(rho * std::cos(phi), rho * std::sin(phi), z);
+  }
+  return u;
+}
+
+Eigen::Vector3d OrientedBoxCentre(const std::vector<Eigen::Vector3f>& points) {
+  if (points.empty()) return Eigen::Vector3d::Zero();
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : points) mean += p.cast<double>();
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) {
+    const Eigen::Vector3d q = p.cast<double>() - mean;
+    C += q * q.transpose();
+  }
+  const Eigen::Matrix3d R = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(C).eigenvectors();
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  for (const auto& p : points) {
+    const Eigen::Vector3d q = R.transpose() * (p.cast<double>() - mean);
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  return mean + R * (0.5 * (lo + hi));
+}
+
+void InterpolationWeights(const Eigen::Vector3d& u, const std::vector<Eigen::Vector3d>& hit_dirs,
+                          double gamma, double tau_interp, std::vector<size_t>* hit_indices,
+                          std::vector<double>* weights) {
+  hit_indices->clear();
+  weights->clear();
+  double sum = 0;
+  for (size_t j = 0; j < hit_dirs.size(); ++j) {
+    const double cos_ij = u.dot(hit_dirs[j]);
+    if (cos_ij < gamma) continue;                           // H_i (A.7)
+    const double w = std::exp((cos_ij - 1.0) / tau_interp);  // numerator of (A.8)
+    hit_indices->push_back(j);
+    weights->push_back(w);
+    sum += w;
+  }
+  for (double& w : *weights) w /= sum;
+}
+
+void ReceptiveField(const config::RayGpisOptions& options, const Eigen::Vector3d& c, double r_m,
+                    const Eigen::Vector3d& u, double t0, Eigen::Matrix3Xd* points,
+                    std::vector<double>* weights) {
+  const int rings = options.rf_rings(), sectors = options.rf_sectors();
+  std::vector<double> gx, gw;
+  GaussLegendre(options.rf_radial_samples(), &gx, &gw);
+  const double cos_delta = std::cos(options.delta_u_deg() * kPi / 180.0);
+  const double cell_solid_angle = 2.0 * kPi * (1.0 - cos_delta) / (rings * sectors);
+  const double t_lo = std::max(0.0, t0 - options.delta_t());
+  const double t_hi = t0 + options.delta_t();
+  const Eigen::Vector3d e1 = u.unitOrthogonal();
+  const Eigen::Vector3d e2 = u.cross(e1);
+  points->resize(3, rings * sectors * static_cast<int>(gx.size()));
+  weights->clear();
+  Eigen::Index col = 0;
+  for (int k = 0; k < rings; ++k) {
+    // Equal solid angle per ring: cos(theta) evenly spaced over [cos(delta_u), 1].
+    const double cos_theta = 1.0 - (k + 0.5) * (1.0 - cos_delta) / rings;
+    const double sin_theta = std::sqrt(std::max(0.0, 1.0 - cos_theta * cos_theta));
+    for (int s = 0; s < sectors; ++s) {
+      const double phi = 2.0 * kPi * (s + 0.5 * (k % 2)) / sectors;  // staggered rings
+      const Eigen::Vector3d w =
+          cos_theta * u + sin_theta * (std::cos(phi) * e1 + std::sin(phi) * e2);
+      for (size_t g = 0; g < gx.size(); ++g) {
+        const double t = 0.5 * (t_lo + t_hi) + 0.5 * (t_hi - t_lo) * gx[g];
+        points->col(col++) = c + t * r_m * w;
+        weights->push_back(cell_solid_angle * 0.5 * (t_hi - t_lo) * gw[g] * t * t);
+      }
+    }
+  }
+}
+
+RayGpis::RayGpis(const config::RayGpisOptions& options)
+    : options_(options),
+      directions_(FibonacciDirections(options.num_directions())),
+      grid_(directions_) {}
+
+RayField RayGpis::Compute(const std::vector<Eigen::Vector3f>& points_O) const {
+  RayField f;
+  const size_t n = directions_.size();
+  f.u = directions_;
+  f.kind.assign(n, RayField::kExcluded);
+  f.t0.assign(n, std::numeric_limits<double>::quiet_NaN());
+  f.U.assign(n, 0.0);
+  f.eta.assign(n, 0.0);
+  if (points_O.empty()) return f;
+
+  // --- The KD-tree over P_t, c, r and the median 1-NN spacing.
+  auto clock = std::chrono::steady_clock::now();
+  const PointIndex index(&points_O);
+  f.c = OrientedBoxCentre(points_O);
+  for (const auto& p : points_O) f.r_m = std::max(f.r_m, (p.cast<double>() - f.c).norm());
+  f.d1nn_m = MedianSpacing(points_O, index, options_.spacing_sample_points());
+  f.index_ms = MsSince(clock);
+  if (!(f.r_m > 0)) return f;
+
+  // --- Hit rays and first-hit depths (equations 2, A.3 to A.6), on N_t evenly spaced
+  // samples t_j of [0, t_max]. Rather than asking the KD-tree about every sample, every point
+  // p of P_t marks the samples within tau_hit of it: on ray u they are the t_j r within the
+  // chord |t r - w^T u| < sqrt(tau^2 - |w|^2 + (w^T u)^2), w = p - c, and only rays within
+  // asin(tau / |w|) of w can have one (found through a polar grid of the directions). The
+  // first marked sample of each ray is t0: the same as testing every sample.
+  clock = std::chrono::steady_clock::now();
+  const int num_t = options_.num_ray_samples();
+  const double dt_m = options_.t_max() / (num_t - 1) * f.r_m;  // sample spacing in metres
+  const double tau = options_.tau_hit_m();
+  std::vector<int> first(n, num_t);  // first sample within tau; num_t: none
+  for (const Eigen::Vector3f& p : points_O) {
+    const Eigen::Vector3d w = p.cast<double>() - f.c;
+    const double rho = w.norm();
+    for (uint32_t i : grid_.Candidates(w, rho, tau)) {
+      const double a = w.dot(f.u[i]);
+      const double chord2 = tau * tau - (rho * rho - a * a);
+      if (chord2 <= 0) continue;
+      const double h = std::sqrt(chord2);
+      // The smallest j with j dt > a - h, if it is also < a + h.
+      const int j = std::max(0, static_cast<int>(std::floor((a - h) / dt_m)) + 1);
+      if (j < first[i] && j * dt_m < a + h) first[i] = j;
+    }
+  }
+  std::vector<size_t> hits;
+  std::vector<Eigen::Vector3d> hit_dirs;
+  for (size_t i = 0; i < n; ++i) {
+    if (first[i] >= num_t) continue;  // m_i = 0 (A.4)
+    f.kind[i] = RayField::kHit;
+    f.t0[i] = options_.t_max() * first[i] / (num_t - 1);  // (A.5)
+    hits.push_back(i);
+    hit_dirs.push_back(f.u[i]);
+  }
+  f.num_hits = static_cast<int>(hits.size());
+  f.num_misses = static_cast<int>(n) - f.num_hits;
+
+  // --- Miss-ray anchors: cosine-weighted interpolation of nearby hit depths (A.7 to A.9);
+  // a miss without a hit neighbour is excluded.
+  if (options_.miss_interpolation()) {
+    std::vector<size_t> H;
+    std::vector<double> alpha;
+    for (size_t i = 0; i < n; ++i) {
+      if (f.kind[i] == RayField::kHit) continue;
+      InterpolationWeights(f.u[i], hit_dirs, options_.gamma(), options_.tau_interp(), &H, &alpha);
+      if (H.empty()) continue;
+      double t0 = 0;
+      for (size_t k = 0; k < H.size(); ++k) t0 += alpha[k] * f.t0[hits[H[k]]];
+      f.t0[i] = t0;
+      f.kind[i] = RayField::kInterpolated;
+      ++f.num_interpolated;
+    }
+  }
+  f.rays_ms = MsSince(clock);
+  if (hits.empty()) return f;
+
+  // --- The GP on the hit anchors and its variance integrated over each receptive field
+  // (equations 3, 4, A.14).
+  clock = std::chrono::steady_clock::now();
+  std::vector<Eigen::Vector3d> X;
+  X.reserve(hits.size());
+  for (size_t i : hits) X.push_back(f.Anchor(i));
+  double t_far = 0;  // every anchor and field sample lies within (t0 + delta_t) r of c
+  for (size_t i = 0; i < n; ++i) {
+    if (f.kind[i] != RayField::kExcluded) t_far = std::max(t_far, f.t0[i]);
+  }
+  const double rf_dt = options_.receptive_field() ? options_.delta_t() : 0.0;
+  const GpKernel kernel(options_.gp(), f.r_m, 2.0 * (t_far + rf_dt) * f.r_m);
+  ImplicitSurfaceGp gp(options_.gp());
+  gp.Fit(X, kernel);
+
+  std::vector<Eigen::Matrix3Xd> fields(n);  // kept for the novelty below
+  std::vector<double> w;
+  Eigen::VectorXd var;
+  for (size_t i = 0; i < n; ++i) {
+    if (f.kind[i] == RayField::kExcluded) continue;
+    const Eigen::Vector3d x0 = f.Anchor(i);
+    if (options_.receptive_field()) {
+      ReceptiveField(options_, f.c, f.r_m, f.u[i], f.t0[i], &fields[i], &w);
+      gp.Variances(x0, fields[i], &var);
+      f.U[i] = 0;
+      for (Eigen::Index s = 0; s < var.size(); ++s) f.U[i] += w[static_cast<size_t>(s)] * var[s];
+    } else {  // ablation: the point-wise variance at the anchor
+      fields[i] = x0;
+      gp.Variances(x0, fields[i], &var);
+      f.U[i] = var[0];
+    }
+  }
+  f.gp_ms = MsSince(clock);
+
+  // --- Novelty (equation 5) and the next-best view (equation 6).
+  clock = std::chrono::steady_clock::now();
+  const double scale = options_.beta() * f.d1nn_m;
+  // Beyond 6 beta d1nn, eta = 1 - exp(-36) = 1 in double precision.
+  const double saturated_m = 6.0 * scale;
+  double best_score = -1;
+  for (size_t i = 0; i < n; ++i) {
+    if (f.kind[i] == RayField::kExcluded) continue;
+    if (options_.novelty()) {
+      // Mean 1-NN distance from the field's samples to P_t. Distance to P_t is 1-Lipschitz:
+      // every sample is within `spread` of the anchor, so one query at the anchor bounds them
+      // all, and where that bound saturates eta the samples need no queries of their own.
+      const Eigen::Vector3d x0 = f.Anchor(i);
+      double spread = 0;
+      for (Eigen::Index s = 0; s < fields[i].cols(); ++s) {
+        spread = std::max(spread, (fields[i].col(s) - x0).norm());
+      }
+      const double d0 = index.NearestDistanceCapped(x0.cast<float>(),
+                                                    static_cast<float>(saturated_m + spread));
+      double d_nn = 0;
+      if (d0 >= saturated_m + spread) {
+        d_nn = saturated_m;
+      } else {
+        const auto cap = static_cast<float>(d0 + spread + 1e-4);  // never binds
+        for (Eigen::Index s = 0; s < fields[i].cols(); ++s) {
+          d_nn += index.NearestDistanceCapped(fields[i].col(s).cast<float>(), cap);
+        }
+        d_nn /= static_cast<double>(fields[i].cols());
+      }
+      const double z = scale > 0 ? d_nn / scale : std::numeric_limits<double>::infinity();
+      f.eta[i] = d_nn > 0 ? 1.0 - std::exp(-z * z) : 0.0;
+    } else {
+      f.eta[i] = 1.0;
+    }
+  }
+  f.scoring_ms = MsSince(clock);
+
+  // --- A second pass over the best candidates (refine_candidates), then u* (equation 6).
+  clock = std::chrono::steady_clock::now();
+  std::vector<size_t> order;
+  for (size_t i = 0; i < n; ++i) {
+    if (f.kind[i] != RayField::kExcluded) order.push_back(i);
+  }
+  const size_t K = std::min(order.size(), static_cast<size_t>(options_.refine_candidates()));
+  if (K > 0 && options_.gp().solver() != config::GpOptions::DENSE) {
+    std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(K), order.end(),
+                      [&f](size_t a, size_t b) { return f.Score(a) > f.Score(b); });
+    for (size_t k = 0; k < K; ++k) {
+      const size_t i = order[k];
+      gp.Variances(f.Anchor(i), fields[i], &var, options_.refine_anchors());
+      if (options_.receptive_field()) {
+        ReceptiveField(options_, f.c, f.r_m, f.u[i], f.t0[i], &fields[i], &w);  // weights
+        f.U[i] = 0;
+        for (Eigen::Index s = 0; s < var.size(); ++s) f.U[i] += w[static_cast<size_t>(s)] * var[s];
+      } else {
+        f.U[i] = var[0];
+      }
+    }
+  }
+  // Refined scores are lower than first-pass ones (more anchors, less variance), so u* is
+  // chosen among the refined candidates alone; without a second pass, among all.
+  std::vector<size_t> pool;
+  if (K > 0 && options_.gp().solver() != config::GpOptions::DENSE) {
+    pool.assign(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(K));
+    std::sort(pool.begin(), pool.end());
+  } else {
+    pool = order;
+  }
+  for (size_t i : pool) {
+    if (f.Score(i) > best_score) {  // ties: the lowest index
+      best_score = f.Score(i);
+      f.best = static_cast<int>(i);
+    }
+  }
+  f.gp_ms += MsSince(clock);
+  return f;
+}
+
+}  // namespace aurora::planner

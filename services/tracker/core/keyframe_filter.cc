@@ -1,0 +1,59 @@
+#include "services/tracker/core/keyframe_filter.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace aurora::tracker {
+namespace {
+
+Eigen::Matrix3d Hat(const Eigen::Vector3d& w) {
+  Eigen::Matrix3d W;
+  W << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+  return W;
+}
+
+}  // namespace
+
+double Se3LogNorm(const Eigen::Isometry3d& T) {
+  const Eigen::AngleAxisd aa(T.rotation());
+  const double theta = aa.angle();
+  const Eigen::Vector3d phi = theta * aa.axis();
+  // V^-1 = I - 1/2 [phi] + (1/theta^2)(1 - (theta sin theta) / (2 (1 - cos theta))) [phi]^2
+  Eigen::Matrix3d V_inv = Eigen::Matrix3d::Identity() - 0.5 * Hat(phi);
+  if (theta > 1e-8) {
+    const double c = (1.0 - theta * std::sin(theta) / (2.0 * (1.0 - std::cos(theta)))) / (theta * theta);
+    V_inv += c * Hat(phi) * Hat(phi);
+  }
+  const Eigen::Vector3d rho = V_inv * T.translation();
+  return std::sqrt(rho.squaredNorm() + phi.squaredNorm());
+}
+
+KeyframeFilter::KeyframeFilter(const config::KeyframeFilterOptions& options) : options_(options) {}
+
+KeyframeDecision KeyframeFilter::Observe(const Eigen::Isometry3d& X_CO, int visible_area_px) {
+  KeyframeDecision d;
+  max_area_px_ = std::max(max_area_px_, visible_area_px);
+  d.visible_area_fraction = max_area_px_ > 0 ? double(visible_area_px) / max_area_px_ : 0.0;
+  d.pose_update = previous_ ? Se3LogNorm(previous_->inverse() * X_CO) : 0.0;
+  previous_ = X_CO;
+  const bool visible = visible_area_px > 0 && d.visible_area_fraction >= options_.tau_a();
+  if (!last_keyframe_) {
+    d.is_keyframe = visible;
+  } else {
+    const Eigen::Isometry3d dT = last_keyframe_->inverse() * X_CO;  // Eq. app_relative_pose
+    const double cos_theta = std::clamp((dT.rotation().trace() - 1.0) / 2.0, -1.0, 1.0);
+    d.delta_theta_rad = std::acos(cos_theta);
+    d.delta_p_m = dT.translation().norm();
+    const double motion = std::max(d.delta_theta_rad / (options_.tau_r_deg() * M_PI / 180.0),
+                                   d.delta_p_m / options_.tau_t_m());
+    // (A rotation of exactly tau_R must pass despite rounding in acos.)
+    d.is_keyframe = visible && d.pose_update <= options_.tau_e() && motion >= 1.0 - 1e-9;
+  }
+  if (d.is_keyframe) {
+    last_keyframe_ = X_CO;
+    ++keyframes_;
+  }
+  return d;
+}
+
+}  // namespace aurora::tracker
