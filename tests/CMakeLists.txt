@@ -67,3 +67,13 @@ add_test(NAME architecture.core_libraries_have_no_bus
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/architecture/core_has_no_bus_test.sh
                  ${CMAKE_CXX_COMPILER} ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/gen)
 set_tests_properties(architecture.core_libraries_have_no_bus PROPERTIES LABELS unit TIMEOUT 120)
+
+# Networked: fusion starts late, after the first keyframes went to nobody; it asks for them
+# again and the real-time episode completes on every keyframe, with no fallback.
+add_test(NAME networked.late_fusion_start_recovers_every_keyframe
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/run_in_netns.sh
+                 ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/late_start_test.py
+                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(networked.late_fusion_start_recovers_every_keyframe PROPERTIES
+  LABELS networked TIMEOUT 180 RUN_SERIAL TRUE)

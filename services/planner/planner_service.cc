@@ -1,5 +1,6 @@
 #include "services/planner/planner_service.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "aurora/hand_command_t.hpp"
@@ -48,7 +49,8 @@ PlannerService::PlannerService(const config::PlannerOptions& options,
       commands_(context.status->Counter("commands")),
       episodes_(context.status->Counter("episodes")),
       waits_for_fusion_(context.status->Counter("waits_for_fusion")),
-      fallback_plans_(context.status->Counter("fallback_plans")) {
+      fallback_plans_(context.status->Counter("fallback_plans")),
+      commands_resent_(context.status->Counter("commands_resent")) {
   try {
     strategy_ = MakeStrategy(options.strategy(), options);
   } catch (const std::invalid_argument& e) {
@@ -76,13 +78,17 @@ PlannerService::PlannerService(const config::PlannerOptions& options,
   context_.bus->Subscribe<aurora::episode_control_t>(
       channels::kEpisode, [this](const aurora::episode_control_t& c) { OnEpisode(c); });
   // The bounded waits: a plan that waits for data is looked at again at least this often.
-  wait_timer_ = context_.loop->AddPeriodic(0.1, [this] { MaybePlan(); });
+  wait_timer_ = context_.loop->AddPeriodic(0.1, [this] {
+    ResendUnacknowledged();
+    MaybePlan();
+  });
 }
 
 PlannerService::~PlannerService() { context_.loop->Cancel(wait_timer_); }
 
 void PlannerService::OnHandState(const aurora::hand_state_t& state) {
-  hand_utime_ = state.utime;
+  hand_utime_ = std::max(hand_utime_, state.utime);
+  if (unacked_axis_ >= 0 && state.command_seq == command_seq_) unacked_axis_ = -1;
   if (!episode_.active() && !done_ && options_.autostart()) {
     StartEpisode(state.utime, options_.budget_s());
   }
@@ -227,7 +233,24 @@ void PlannerService::Commit(const Decision& d, float planning_ms) {
   rec.keyframes_used = s.cloud->keyframes_through;
   rec.fallback = static_cast<int8_t>(s.fallback);
   context_.bus->Publish(channels::kPlan, rec);
-  Command(axis, s.segment_end_utime);
+  // The hand's clock as last heard: in lockstep the tick it paused at (the segment end), in
+  // real time its latest state, so a plan that waited is not refused as stale.
+  Command(axis, std::max(s.segment_end_utime, hand_utime_));
+}
+
+void PlannerService::ResendUnacknowledged() {
+  if (unacked_axis_ < 0 || !episode_.active()) return;
+  if (clock::MonotonicSeconds() - unacked_since_s_ < options_.command_retry_s()) return;
+  if (resends_of_command_ >= options_.command_retries()) {
+    context_.status->ReportError("command seq " + std::to_string(command_seq_) + " not taken by the hand after " +
+                                 std::to_string(resends_of_command_) + " resends; giving up on it");
+    unacked_axis_ = -1;
+    return;
+  }
+  ++resends_of_command_;
+  ++commands_resent_;
+  const int8_t axis = unacked_axis_;
+  Command(axis, hand_utime_);
 }
 
 void PlannerService::Command(int8_t axis, int64_t utime) {
@@ -240,7 +263,12 @@ void PlannerService::Command(int8_t axis, int64_t utime) {
   c.segment_duration_s = axis == aurora::hand_command_t::AXIS_STOP ? 0 : options_.segment_duration_s();
   context_.bus->Publish(channels::kHandCommand, c);
   ++commands_;
-  if (axis != aurora::hand_command_t::AXIS_STOP) episode_.OnCommanded(c.seq);
+  if (axis != aurora::hand_command_t::AXIS_STOP) {
+    episode_.OnCommanded(c.seq);
+    if (axis != unacked_axis_) resends_of_command_ = 0;
+    unacked_axis_ = axis;
+    unacked_since_s_ = clock::MonotonicSeconds();
+  }
 }
 
 void PlannerService::EndEpisode(int64_t utime) {

@@ -58,6 +58,7 @@ class PlannerService {
   void MaybePlan();
   void Commit(const Decision& d, float planning_ms);  // plan record, command, next step
   void Command(int8_t axis, int64_t utime);
+  void ResendUnacknowledged();
   void EndEpisode(int64_t utime);
 
   const config::PlannerOptions options_;
@@ -76,12 +77,18 @@ class PlannerService {
   bool held_ = false;
   float held_planning_ms_ = 0;
   bus::EventLoop::TimerId wait_timer_ = 0;
+  // The rotation command in flight until a hand state reports it (command_seq): resent with a
+  // fresh stamp every command_retry_s, so one lost or refused-as-stale command stalls nothing.
+  int8_t unacked_axis_ = -1;
+  double unacked_since_s_ = 0;
+  int resends_of_command_ = 0;
   int wait_counted_for_step_ = -1;  // waits_for_fusion counts each step's wait once
 
   int64_t& commands_;
   int64_t& episodes_;
   int64_t& waits_for_fusion_;
   int64_t& fallback_plans_;
+  int64_t& commands_resent_;
 };
 
 }  // namespace aurora::planner

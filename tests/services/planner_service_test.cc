@@ -129,12 +129,34 @@ TEST_F(PlannerServiceTest, ALostKeyframeDoesNotStallTheEpisodeThePlanSaysItFellB
   EXPECT_EQ((*records_)[0].keyframes_wanted, 1);
   EXPECT_EQ((*records_)[0].keyframes_used, 0);
   EXPECT_EQ(status_->CounterValue("fallback_plans"), 1);
+  HandState(100 * kS, 1, false);  // the hand took it
   // No pose at all after the next segment's end: the latest one, after the timeout.
   HandState(106 * kS, 1, true);
   ASSERT_TRUE(SpinUntil([&] { return commands_->size() == 2; }, 3.0));
   EXPECT_EQ(records_->back().fallback, aurora::plan_record_t::FALLBACK_POSE_TIMEOUT);
   EXPECT_EQ(records_->back().pose_utime, 100 * kS);
   EXPECT_EQ(status_->CounterValue("fallback_plans"), 2);
+}
+
+TEST_F(PlannerServiceTest, ACommandTheHandDoesNotReportIsSentAgainWithTheHandsLatestTime) {
+  Start("strategy: \"z\"\nbudget_s: 30\nsegment_duration_s: 6\ncommand_retry_s: 0.2\n");
+  HandState(100 * kS, -1, false);
+  Pose(100 * kS, 0);
+  ASSERT_EQ(commands_->size(), 1u);
+  HandState(100 * kS + 400000, 0, false);  // still the old command: seq 1 was lost or refused
+  ASSERT_TRUE(SpinUntil([&] { return commands_->size() == 2; }, 2.0));
+  EXPECT_EQ((*commands_)[1].axis, aurora::hand_command_t::AXIS_POS_Z);
+  EXPECT_EQ((*commands_)[1].seq, 2);
+  EXPECT_EQ((*commands_)[1].utime, 100 * kS + 400000);  // fresh: not refused as stale
+  EXPECT_EQ(status_->CounterValue("commands_resent"), 1);
+  EXPECT_EQ(records_->size(), 1u);  // the same decision, not a new plan
+  HandState(100 * kS + 500000, 2, false);  // taken
+  Spin(0.5);
+  EXPECT_EQ(commands_->size(), 2u);
+  // Its end is the end of the resent command.
+  HandState(106 * kS, 2, true);
+  Pose(106 * kS, 0);
+  EXPECT_EQ(commands_->size(), 3u);
 }
 
 TEST_F(PlannerServiceTest, SingleAxisBaselineAndScores) {
