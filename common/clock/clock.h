@@ -14,8 +14,7 @@ inline int64_t WallClockUtime() {
 
 // Monotonic seconds, for rate limits and timers.
 inline double MonotonicSeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 }  // namespace aurora::clock

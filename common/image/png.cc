@@ -132,12 +132,14 @@ DecodedPng DecodePng(const uint8_t* data, size_t size, const std::string& what) 
 std::vector<uint8_t> ReadFileBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ImageError(path + ": cannot read image file (missing or unreadable)");
-  return std::vector<uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return std::vector<uint8_t>((std::istreambuf_iterator<char>(in)),
+                              std::istreambuf_iterator<char>());
 }
 
 void WriteFileBytes(const std::string& path, const std::vector<uint8_t>& bytes) {
   std::ofstream out(path, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
   if (!out) throw ImageError(path + ": cannot write image file");
 }
 
@@ -171,8 +173,9 @@ Depth16 ReadPngDepth(const std::string& path) {
   const std::vector<uint8_t> bytes = ReadFileBytes(path);
   DecodedPng png = DecodePng(bytes.data(), bytes.size(), path);
   if (png.bit_depth != 16 || png.channels != 1) {
-    throw ImageError(path + ": a depth PNG must be 16-bit single-channel (millimetres), this one is " +
-                     std::to_string(png.channels) + " channel(s) at " + std::to_string(png.bit_depth) + " bit");
+    throw ImageError(
+        path + ": a depth PNG must be 16-bit single-channel (millimetres), this one is " +
+        std::to_string(png.channels) + " channel(s) at " + std::to_string(png.bit_depth) + " bit");
   }
   Depth16 out;
   out.width = png.width;

@@ -28,9 +28,9 @@ DecodedPng DecodePng(const uint8_t* data, size_t size, const std::string& what);
 void WritePngRgb(const std::string& path, const Rgb8& img);
 void WritePngDepth(const std::string& path, const Depth16& img);
 void WritePngMask(const std::string& path, const Mask8& img);
-Rgb8 ReadPngRgb(const std::string& path);        // gray / RGBA are converted
-Depth16 ReadPngDepth(const std::string& path);   // must be 16-bit single channel
-Mask8 ReadPngMask(const std::string& path);      // any 8-bit; non-zero = object
+Rgb8 ReadPngRgb(const std::string& path);       // gray / RGBA are converted
+Depth16 ReadPngDepth(const std::string& path);  // must be 16-bit single channel
+Mask8 ReadPngMask(const std::string& path);     // any 8-bit; non-zero = object
 
 // Whole files as bytes. @throws ImageError naming the file.
 std::vector<uint8_t> ReadFileBytes(const std::string& path);

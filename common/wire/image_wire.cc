@@ -81,7 +81,8 @@ aurora::image_t EncodeRgb(const Rgb8& img, int8_t compression, int64_t utime, in
     return Wrap(img.width, img.height, aurora::image_t::PIXEL_FORMAT_RGB8, compression, 3,
                 EncodePng(img.data.data(), img.width, img.height, 3, 8, 1), utime);
   }
-  if (compression != aurora::image_t::COMPRESSION_JPEG) throw ImageError("EncodeRgb: bad compression");
+  if (compression != aurora::image_t::COMPRESSION_JPEG)
+    throw ImageError("EncodeRgb: bad compression");
   std::vector<uint8_t> out = image::EncodeJpeg(img, jpeg_quality);
   return Wrap(img.width, img.height, aurora::image_t::PIXEL_FORMAT_RGB8, compression, 3,
               std::move(out), utime);
@@ -119,8 +120,10 @@ Rgb8 DecodeRgb(const aurora::image_t& msg) {
   CheckHeader(msg, aurora::image_t::PIXEL_FORMAT_RGB8, "colour image");
   Rgb8 out;
   if (msg.compression == aurora::image_t::COMPRESSION_NONE) {
-    if (msg.row_stride_bytes != msg.width_px * 3) throw ImageError("colour image: padded rows are not supported");
-    CheckSize(msg.data.size(), static_cast<size_t>(msg.width_px) * msg.height_px * 3, "colour image");
+    if (msg.row_stride_bytes != msg.width_px * 3)
+      throw ImageError("colour image: padded rows are not supported");
+    CheckSize(msg.data.size(), static_cast<size_t>(msg.width_px) * msg.height_px * 3,
+              "colour image");
     out.width = msg.width_px;
     out.height = msg.height_px;
     out.data = msg.data;
@@ -130,7 +133,8 @@ Rgb8 DecodeRgb(const aurora::image_t& msg) {
     FromPng(msg, 3, 8, "colour image", &out);
     return out;
   }
-  if (msg.compression != aurora::image_t::COMPRESSION_JPEG) throw ImageError("colour image: unknown compression");
+  if (msg.compression != aurora::image_t::COMPRESSION_JPEG)
+    throw ImageError("colour image: unknown compression");
   return image::DecodeJpeg(msg.data.data(), msg.data.size(), "colour image", msg.width_px,
                            msg.height_px);
 }
@@ -139,14 +143,16 @@ Depth16 DecodeDepth(const aurora::image_t& msg) {
   CheckHeader(msg, aurora::image_t::PIXEL_FORMAT_DEPTH_U16_MM, "depth image");
   Depth16 out;
   if (msg.compression == aurora::image_t::COMPRESSION_NONE) {
-    CheckSize(msg.data.size(), static_cast<size_t>(msg.width_px) * msg.height_px * 2, "depth image");
+    CheckSize(msg.data.size(), static_cast<size_t>(msg.width_px) * msg.height_px * 2,
+              "depth image");
     out.width = msg.width_px;
     out.height = msg.height_px;
     out.data.resize(static_cast<size_t>(msg.width_px) * msg.height_px);
     std::memcpy(out.data.data(), msg.data.data(), msg.data.size());
     return out;
   }
-  if (msg.compression != aurora::image_t::COMPRESSION_PNG) throw ImageError("depth image: must be raw or PNG");
+  if (msg.compression != aurora::image_t::COMPRESSION_PNG)
+    throw ImageError("depth image: must be raw or PNG");
   FromPng(msg, 1, 16, "depth image", &out);
   return out;
 }
@@ -161,7 +167,8 @@ Mask8 DecodeMask(const aurora::image_t& msg) {
     out.data = msg.data;
     return out;
   }
-  if (msg.compression != aurora::image_t::COMPRESSION_PNG) throw ImageError("mask image: must be raw or PNG");
+  if (msg.compression != aurora::image_t::COMPRESSION_PNG)
+    throw ImageError("mask image: must be raw or PNG");
   FromPng(msg, 1, 8, "mask image", &out);
   return out;
 }

@@ -15,8 +15,10 @@ using image::Rgb8;
 // Wire images (aurora::image_t) with their explicit pixel format and compression.
 // Colour: raw RGB8 or JPEG (quality 1..100); depth: raw uint16 or 16-bit PNG; mask: raw or
 // PNG. `png_level` is zlib's 0..9 (1 is fast and already ~3x smaller for depth).
-aurora::image_t EncodeRgb(const Rgb8& img, int8_t compression, int64_t utime, int jpeg_quality = 90);
-aurora::image_t EncodeDepth(const Depth16& img, int8_t compression, int64_t utime, int png_level = 1);
+aurora::image_t EncodeRgb(const Rgb8& img, int8_t compression, int64_t utime,
+                          int jpeg_quality = 90);
+aurora::image_t EncodeDepth(const Depth16& img, int8_t compression, int64_t utime,
+                            int png_level = 1);
 aurora::image_t EncodeMask(const Mask8& img, int8_t compression, int64_t utime, int png_level = 1);
 
 // @throws ImageError naming what is wrong (format, size, corrupt data).

@@ -1,8 +1,7 @@
 #pragma once
 
-#include <cstdint>
-
 #include <Eigen/Geometry>
+#include <cstdint>
 
 #include "aurora/pose_t.hpp"
 #include "common/wire/wire_only.h"

@@ -5,8 +5,8 @@
 #include "aurora/keyframe_request_t.hpp"
 #include "common/bus/channels.h"
 #include "common/clock/clock.h"
-#include "common/wire/pose_wire.h"
 #include "common/wire/image_wire.h"
+#include "common/wire/pose_wire.h"
 
 namespace aurora::fusion {
 
@@ -23,7 +23,8 @@ DepthKeyframe FromLcm(const aurora::keyframe_t& msg) {
   kf.camera.cx_px = k.cx_px;
   kf.camera.cy_px = k.cy_px;
   image::Depth16 depth = wire::DecodeDepth(msg.depth);
-  if (depth.width != k.width_px || depth.height != k.height_px || !(k.fx_px > 0) || !(k.fy_px > 0)) {
+  if (depth.width != k.width_px || depth.height != k.height_px || !(k.fx_px > 0) ||
+      !(k.fy_px > 0)) {
     throw image::ImageError("keyframe " + std::to_string(msg.keyframe_id) +
                             ": depth and intrinsics do not match");
   }
@@ -34,7 +35,8 @@ DepthKeyframe FromLcm(const aurora::keyframe_t& msg) {
 }
 
 aurora::point_cloud_t ToLcm(const std::vector<FusedPoint>& cloud, int64_t utime, int64_t seq,
-                            int32_t keyframes, int32_t last_keyframe_id, int32_t keyframes_through) {
+                            int32_t keyframes, int32_t last_keyframe_id,
+                            int32_t keyframes_through) {
   aurora::point_cloud_t msg;
   msg.utime = utime;
   msg.seq = seq;
@@ -59,10 +61,12 @@ aurora::mesh_t ToLcm(const MeshResult& result, int64_t utime) {
   msg.utime = utime;
   msg.num_vertices = static_cast<int32_t>(result.mesh.vertices.size());
   msg.vertex_m.reserve(result.mesh.vertices.size());
-  for (const Eigen::Vector3f& v : result.mesh.vertices) msg.vertex_m.push_back({v.x(), v.y(), v.z()});
+  for (const Eigen::Vector3f& v : result.mesh.vertices)
+    msg.vertex_m.push_back({v.x(), v.y(), v.z()});
   msg.num_triangles = static_cast<int32_t>(result.mesh.triangles.size());
   msg.triangle.reserve(result.mesh.triangles.size());
-  for (const Eigen::Vector3i& t : result.mesh.triangles) msg.triangle.push_back({t.x(), t.y(), t.z()});
+  for (const Eigen::Vector3i& t : result.mesh.triangles)
+    msg.triangle.push_back({t.x(), t.y(), t.z()});
   msg.watertight = result.closed;
   msg.extraction_ms = static_cast<float>(1e3 * result.seconds);
   return msg;
@@ -121,9 +125,9 @@ void FusionService::RequestMissing() {
 }
 
 void FusionService::PublishCloud(int64_t utime, int32_t last_keyframe_id) {
-  context_.bus->Publish(channels::kFusedCloud, ToLcm(fusion_.Cloud(), utime, seq_++,
-                                                     fusion_.keyframes(), last_keyframe_id,
-                                                     through_));
+  context_.bus->Publish(
+      channels::kFusedCloud,
+      ToLcm(fusion_.Cloud(), utime, seq_++, fusion_.keyframes(), last_keyframe_id, through_));
 }
 
 void FusionService::OnEpisode(const aurora::episode_control_t& control) {

@@ -47,10 +47,10 @@ class FusionService {
   Fusion fusion_;
   int64_t seq_ = 0;
   int64_t last_utime_ = 0;
-  std::set<int32_t> integrated_;   // keyframe ids in the cloud
-  int32_t through_ = 0;            // every id below it is integrated
-  int32_t announced_ = 0;          // keyframes the tracker says it has made
-  std::set<int32_t> missing_seen_; // missing at the previous request tick
+  std::set<int32_t> integrated_;    // keyframe ids in the cloud
+  int32_t through_ = 0;             // every id below it is integrated
+  int32_t announced_ = 0;           // keyframes the tracker says it has made
+  std::set<int32_t> missing_seen_;  // missing at the previous request tick
   bus::EventLoop::TimerId request_timer_ = 0;
   int64_t& keyframes_received_;
   int64_t& keyframes_refused_;

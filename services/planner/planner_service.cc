@@ -6,9 +6,9 @@
 #include "aurora/hand_command_t.hpp"
 #include "aurora/plan_record_t.hpp"
 #include "common/bus/channels.h"
-#include "common/wire/axis_wire.h"
 #include "common/clock/clock.h"
 #include "common/config/config_loader.h"
+#include "common/wire/axis_wire.h"
 #include "common/wire/pose_wire.h"
 
 namespace aurora::planner {
@@ -57,9 +57,10 @@ PlannerService::PlannerService(const config::PlannerOptions& options,
     throw config::ConfigError(context.config_path + ": field 'strategy': " + e.what());
   }
   if (options.strategy() == "oracle" && !options.oracle_allowed()) {
-    throw config::ConfigError(context.config_path +
-                              ": field 'strategy': the oracle needs the in-process runner's rollouts "
-                              "(aurora-run --in-process --planner oracle); it cannot run in a session");
+    throw config::ConfigError(
+        context.config_path +
+        ": field 'strategy': the oracle needs the in-process runner's rollouts "
+        "(aurora-run --in-process --planner oracle); it cannot run in a session");
   }
   if (options.has_rig_calibration_file()) {
     input_.X_WC = config::LoadRig(config::ResolveConfigPath(context.config_path,
@@ -160,10 +161,11 @@ void PlannerService::MaybePlan() {
   if (s.fallback != PlanFallback::kNone) {
     ++fallback_plans_;
     context_.status->ReportError("step " + std::to_string(s.step) + ": planned after " +
-                                 std::to_string(options_.wait_timeout_s()) + " s without the data: " +
-                                 FallbackName(s.fallback) + " (keyframes wanted " +
-                                 std::to_string(s.keyframes_wanted) + ", in the cloud " +
-                                 std::to_string(s.cloud->keyframes_through) + ")");
+                                 std::to_string(options_.wait_timeout_s()) +
+                                 " s without the data: " + FallbackName(s.fallback) +
+                                 " (keyframes wanted " + std::to_string(s.keyframes_wanted) +
+                                 ", in the cloud " + std::to_string(s.cloud->keyframes_through) +
+                                 ")");
   }
   input_.points_O = s.cloud->points_O;
   input_.view_dirs_O = s.cloud->view_dirs_O;
@@ -242,7 +244,8 @@ void PlannerService::ResendUnacknowledged() {
   if (unacked_axis_ < 0 || !episode_.active()) return;
   if (clock::MonotonicSeconds() - unacked_since_s_ < options_.command_retry_s()) return;
   if (resends_of_command_ >= options_.command_retries()) {
-    context_.status->ReportError("command seq " + std::to_string(command_seq_) + " not taken by the hand after " +
+    context_.status->ReportError("command seq " + std::to_string(command_seq_) +
+                                 " not taken by the hand after " +
                                  std::to_string(resends_of_command_) + " resends; giving up on it");
     unacked_axis_ = -1;
     return;
@@ -260,7 +263,8 @@ void PlannerService::Command(int8_t axis, int64_t utime) {
   c.source = "planner";
   c.source_session = session_;
   c.axis = axis;
-  c.segment_duration_s = axis == aurora::hand_command_t::AXIS_STOP ? 0 : options_.segment_duration_s();
+  c.segment_duration_s =
+      axis == aurora::hand_command_t::AXIS_STOP ? 0 : options_.segment_duration_s();
   context_.bus->Publish(channels::kHandCommand, c);
   ++commands_;
   if (axis != aurora::hand_command_t::AXIS_STOP) {

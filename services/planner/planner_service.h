@@ -12,9 +12,9 @@
 #include "common/bus/service_context.h"
 #include "common/clock/clock.h"
 #include "common/config/rig_calibration.h"
-#include "services/planner/proto/planner_options.pb.h"
 #include "services/planner/core/episode.h"
 #include "services/planner/core/strategy.h"
+#include "services/planner/proto/planner_options.pb.h"
 
 namespace aurora::planner {
 
@@ -38,7 +38,8 @@ class PlannerService {
   // decision before it is commanded; it may replace it, or hold it back (nullopt) until
   // Resolve() gives the decision to command; and at the episode's end with the input as it
   // stands then.
-  using DecisionHook = std::function<std::optional<Decision>(const PlanningInput&, const Decision&)>;
+  using DecisionHook =
+      std::function<std::optional<Decision>(const PlanningInput&, const Decision&)>;
   using EndHook = std::function<void(const PlanningInput&)>;
   void SetHooks(DecisionHook on_decision, EndHook on_end) {
     on_decision_ = std::move(on_decision);
@@ -66,12 +67,12 @@ class PlannerService {
   std::unique_ptr<Strategy> strategy_;
   Episode episode_;
 
-  bool done_ = false;               // an autostarted episode runs once
-  int64_t hand_utime_ = 0;          // latest hand state
+  bool done_ = false;       // an autostarted episode runs once
+  int64_t hand_utime_ = 0;  // latest hand state
   int64_t command_seq_ = 0;
   const int64_t session_ = clock::WallClockUtime();  // a restarted planner starts its seq again
-  Episode::Step step_info_;         // the step being planned
-  PlanningInput input_;             // the pose, cloud and rig of that step, for the strategy
+  Episode::Step step_info_;                          // the step being planned
+  PlanningInput input_;  // the pose, cloud and rig of that step, for the strategy
   DecisionHook on_decision_;
   EndHook on_end_;
   bool held_ = false;

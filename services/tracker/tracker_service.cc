@@ -5,13 +5,14 @@
 #include "common/bus/channels.h"
 #include "common/clock/clock.h"
 #include "common/config/config_loader.h"
-#include "common/wire/pose_wire.h"
 #include "common/wire/image_wire.h"
+#include "common/wire/pose_wire.h"
 
 namespace aurora::tracker {
 namespace {
 
-static_assert(static_cast<int8_t>(PoseSourceKind::kTrue) == aurora::object_pose_t::POSE_SOURCE_TRUE);
+static_assert(static_cast<int8_t>(PoseSourceKind::kTrue) ==
+              aurora::object_pose_t::POSE_SOURCE_TRUE);
 static_assert(static_cast<int8_t>(PoseSourceKind::kTrueNoise) ==
               aurora::object_pose_t::POSE_SOURCE_TRUE_NOISE);
 static_assert(static_cast<int8_t>(PoseSourceKind::kTracker) ==

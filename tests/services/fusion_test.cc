@@ -3,10 +3,10 @@
 // towards the cameras.
 #include "services/fusion/core/fusion.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <gtest/gtest.h>
 
 #include "aurora/keyframe_request_t.hpp"
 #include "common/config/rig_calibration.h"
@@ -123,42 +123,10 @@ TEST_F(FusionTest, ViewDirectionsPointTowardsTheCamera) {
   }
 }
 
-class FusionServiceBusTest : public testing::ServiceFixture<FusionService, config::FusionOptions> {};
+class FusionServiceBusTest : public testing::ServiceFixture<FusionService, config::FusionOptions> {
+};
 
-TEST_F(FusionServiceBusTest, PublishesTheCloudAfterEachKeyframeWithItsUtime) {
-  auto clouds = Capture<aurora::point_cloud_t>(channels::kFusedCloud);
-  Start("voxel_size_m: 0.002\n");
-  aurora::keyframe_t kf{};
-  kf.utime = 777;
-  kf.keyframe_id = 4;
-  kf.X_CO.q_AB_wxyz[0] = 1;
-  kf.X_CO.p_AB_m[2] = 0.5;
-  kf.depth_intrinsics.width_px = 64;
-  kf.depth_intrinsics.height_px = 48;
-  kf.depth_intrinsics.fx_px = kf.depth_intrinsics.fy_px = 60;
-  kf.depth_intrinsics.cx_px = 32;
-  kf.depth_intrinsics.cy_px = 24;
-  // A flat patch at 0.55 m in the middle of the image.
-  image::Depth16 depth{64, 48, std::vector<uint16_t>(64 * 48, 0)};
-  for (int v = 14; v < 34; ++v) {
-    for (int u = 22; u < 42; ++u) depth.data[v * 64 + u] = 550;
-  }
-  kf.depth = wire::EncodeDepth(depth, aurora::image_t::COMPRESSION_PNG, 777);
-  Publish(channels::kKeyframe, kf);
-  aurora::keyframe_t bad = kf;
-  bad.keyframe_id = 5;
-  bad.depth_intrinsics.width_px = 65;  // does not match the image
-  Publish(channels::kKeyframe, bad);
-  ASSERT_TRUE(SpinUntil([&] { return clouds->size() == 1 && status_->CounterValue("keyframes_refused") == 1; }));
-  const aurora::point_cloud_t& c = clouds->front();
-  EXPECT_EQ(c.utime, 777);
-  EXPECT_EQ(c.last_keyframe_id, 4);
-  EXPECT_EQ(c.num_keyframes, 1);
-  ASSERT_GT(c.num_points, 10);
-  EXPECT_EQ(c.num_view_dirs, c.num_points);
-  for (const auto& p : c.p_m) EXPECT_NEAR(p[2], 0.05, 1e-3);  // z_O = 0.55 - 0.5
-}
-
+// A keyframe of a flat patch at depth_mm in the middle of a 64x48 image, camera 0.5 m from O.
 aurora::keyframe_t PatchKeyframe(int32_t id, uint16_t depth_mm) {
   aurora::keyframe_t kf{};
   kf.utime = 1000 + id;
@@ -178,13 +146,35 @@ aurora::keyframe_t PatchKeyframe(int32_t id, uint16_t depth_mm) {
   return kf;
 }
 
+TEST_F(FusionServiceBusTest, PublishesTheCloudAfterEachKeyframeWithItsUtime) {
+  auto clouds = Capture<aurora::point_cloud_t>(channels::kFusedCloud);
+  Start("voxel_size_m: 0.002\n");
+  aurora::keyframe_t kf = PatchKeyframe(4, 550);  // a flat patch at 0.55 m
+  kf.utime = 777;
+  Publish(channels::kKeyframe, kf);
+  aurora::keyframe_t bad = kf;
+  bad.keyframe_id = 5;
+  bad.depth_intrinsics.width_px = 65;  // does not match the image
+  Publish(channels::kKeyframe, bad);
+  ASSERT_TRUE(SpinUntil(
+      [&] { return clouds->size() == 1 && status_->CounterValue("keyframes_refused") == 1; }));
+  const aurora::point_cloud_t& c = clouds->front();
+  EXPECT_EQ(c.utime, 777);
+  EXPECT_EQ(c.last_keyframe_id, 4);
+  EXPECT_EQ(c.num_keyframes, 1);
+  ASSERT_GT(c.num_points, 10);
+  EXPECT_EQ(c.num_view_dirs, c.num_points);
+  for (const auto& p : c.p_m) EXPECT_NEAR(p[2], 0.05, 1e-3);  // z_O = 0.55 - 0.5
+}
+
 TEST_F(FusionServiceBusTest, EachKeyframeIsIntegratedOnceAndTheCloudSaysWhichItHolds) {
   auto clouds = Capture<aurora::point_cloud_t>(channels::kFusedCloud);
   Start("voxel_size_m: 0.002\n");
   Publish(channels::kKeyframe, PatchKeyframe(0, 550));
   Publish(channels::kKeyframe, PatchKeyframe(2, 560));  // 1 is missing
   Publish(channels::kKeyframe, PatchKeyframe(0, 550));  // a repeat
-  ASSERT_TRUE(SpinUntil([&] { return clouds->size() == 2 && status_->CounterValue("keyframes_duplicate") == 1; }));
+  ASSERT_TRUE(SpinUntil(
+      [&] { return clouds->size() == 2 && status_->CounterValue("keyframes_duplicate") == 1; }));
   EXPECT_EQ((*clouds)[0].keyframes_through, 1);
   EXPECT_EQ((*clouds)[1].keyframes_through, 1);  // 0 and 2: not yet all below 3
   EXPECT_EQ((*clouds)[1].num_keyframes, 2);

@@ -1,9 +1,9 @@
 #include "services/planner/planner_service.h"
 
-#include <cmath>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "aurora/hand_command_t.hpp"
 #include "aurora/plan_record_t.hpp"
@@ -68,7 +68,7 @@ TEST_F(PlannerServiceTest, FixedScheduleWaitsForThePoseAndFusionAndStopsAtTheBud
   EXPECT_EQ((*commands_)[0].axis, aurora::hand_command_t::AXIS_POS_Z);
   EXPECT_EQ((*commands_)[0].source, "planner");
   EXPECT_GT((*commands_)[0].source_session, 0);  // a restarted planner is told apart
-  EXPECT_EQ((*commands_)[0].utime, 100 * kS);  // stamped with the hand's clock
+  EXPECT_EQ((*commands_)[0].utime, 100 * kS);    // stamped with the hand's clock
   EXPECT_DOUBLE_EQ((*commands_)[0].segment_duration_s, 6.0);
   ASSERT_EQ(records_->size(), 1u);
   EXPECT_EQ((*records_)[0].step, 0);
@@ -149,7 +149,7 @@ TEST_F(PlannerServiceTest, ACommandTheHandDoesNotReportIsSentAgainWithTheHandsLa
   EXPECT_EQ((*commands_)[1].seq, 2);
   EXPECT_EQ((*commands_)[1].utime, 100 * kS + 400000);  // fresh: not refused as stale
   EXPECT_EQ(status_->CounterValue("commands_resent"), 1);
-  EXPECT_EQ(records_->size(), 1u);  // the same decision, not a new plan
+  EXPECT_EQ(records_->size(), 1u);         // the same decision, not a new plan
   HandState(100 * kS + 500000, 2, false);  // taken
   Spin(0.5);
   EXPECT_EQ(commands_->size(), 2u);
@@ -196,14 +196,17 @@ TEST_F(PlannerServiceTest, AnUnknownStrategyIsAConfigErrorListingTheBuiltOnes) {
     Start("strategy: \"ray-gpis-2\"\nbudget_s: 30\nsegment_duration_s: 6\n");
     FAIL() << "no error";
   } catch (const config::ConfigError& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("field 'strategy': unknown planner strategy 'ray-gpis-2'"));
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("x, y, z, fixed, random, volumetric-ig, pb-nbv, ray-gpis"));
+    EXPECT_THAT(e.what(),
+                ::testing::HasSubstr("field 'strategy': unknown planner strategy 'ray-gpis-2'"));
+    EXPECT_THAT(e.what(),
+                ::testing::HasSubstr("x, y, z, fixed, random, volumetric-ig, pb-nbv, ray-gpis"));
   }
 }
 
 TEST_F(PlannerServiceTest, RayGpisStartsWithPlusZThenPlansOnTheCloudWithDiagnostics) {
-  Start("strategy: \"ray-gpis\"\nbudget_s: 30\nsegment_duration_s: 6\n"
-        "rig_calibration_file: \"rig_calibration.pbtxt\"\nray_gpis { num_directions: 256 }\n");
+  Start(
+      "strategy: \"ray-gpis\"\nbudget_s: 30\nsegment_duration_s: 6\n"
+      "rig_calibration_file: \"rig_calibration.pbtxt\"\nray_gpis { num_directions: 256 }\n");
   HandState(0, -1, false);  // no cloud yet: the paper's first action
   Pose(0, 0);
   ASSERT_EQ(commands_->size(), 1u);

@@ -3,9 +3,9 @@
 #include <gtest/gtest.h>
 
 #include "common/config/rig_calibration.h"
-#include "common/wire/image_wire.h"
 #include "common/geometry/pose.h"
 #include "common/testing/service_fixture.h"
+#include "common/wire/image_wire.h"
 #include "services/camera/camera_service.h"
 #include "services/camera/core/test_pattern_source.h"
 
@@ -18,11 +18,12 @@ constexpr const char* kConfig =
 class TrackerServiceTest : public testing::ServiceFixture<TrackerService, config::TrackerOptions> {
  protected:
   aurora::rgbd_frame_t Frame(int64_t seq) {
-    static const config::Rig rig = config::LoadRig(std::string(AURORA_TEST_CONFIG_DIR) +
-                                                   "/rig_calibration.pbtxt");
+    static const config::Rig rig =
+        config::LoadRig(std::string(AURORA_TEST_CONFIG_DIR) + "/rig_calibration.pbtxt");
     camera::TestPatternSource source(rig.camera);
-    return camera::ToLcm(source.Render(seq), rig.camera_id, aurora::rgbd_frame_t::SOURCE_TEST_PATTERN,
-                         1000 * (seq + 1), seq, -1, /*compressed=*/false);
+    return camera::ToLcm(source.Render(seq), rig.camera_id,
+                         aurora::rgbd_frame_t::SOURCE_TEST_PATTERN, 1000 * (seq + 1), seq, -1,
+                         /*compressed=*/false);
   }
 };
 
@@ -45,9 +46,9 @@ TEST_F(TrackerServiceTest, TruncatedAndGarbageFramesAreDroppedAndCountedTheServi
   Start(kConfig);
   std::vector<uint8_t> bytes = testing::Encode(Frame(0));
   bytes.resize(bytes.size() / 2);
-  PublishBytes(channels::kRgbd, bytes);                                   // truncated
-  PublishBytes(channels::kRgbd, std::vector<uint8_t>(5000, 0xA5));          // garbage
-  Publish(channels::kRgbd, Frame(1));                                     // still served
+  PublishBytes(channels::kRgbd, bytes);                             // truncated
+  PublishBytes(channels::kRgbd, std::vector<uint8_t>(5000, 0xA5));  // garbage
+  Publish(channels::kRgbd, Frame(1));                               // still served
   ASSERT_TRUE(SpinUntil([&] { return poses->size() == 1; }));
   EXPECT_EQ(service_bus_.counters().decode_failures, 2);
   EXPECT_EQ(poses->front().frame_seq, 1);
@@ -70,15 +71,17 @@ TEST_F(TrackerServiceTest, CountsMissingAndReorderedFrames) {
   for (int64_t seq : {10, 11, 14, 12, 15}) Publish(channels::kRgbd, Frame(seq));
   ASSERT_TRUE(SpinUntil([&] { return poses->size() == 5; }));
   EXPECT_EQ(status_->CounterValue("frames_received"), 5);
-  EXPECT_EQ(status_->CounterValue("frames_missing"), 2);   // 12, 13 missing after 11
+  EXPECT_EQ(status_->CounterValue("frames_missing"), 2);       // 12, 13 missing after 11
   EXPECT_EQ(status_->CounterValue("frames_out_of_order"), 1);  // 12 after 14
 }
 
 TEST_F(TrackerServiceTest, KeyframesCarryThePoseAndTheMaskedDepthBeforeThePose) {
   std::vector<std::string> order;
   auto keyframes = Capture<aurora::keyframe_t>(channels::kKeyframe);
-  probe_.Subscribe<aurora::keyframe_t>(channels::kKeyframe, [&](const auto&) { order.push_back("kf"); });
-  probe_.Subscribe<aurora::object_pose_t>(channels::kObjectPose, [&](const auto&) { order.push_back("pose"); });
+  probe_.Subscribe<aurora::keyframe_t>(channels::kKeyframe,
+                                       [&](const auto&) { order.push_back("kf"); });
+  probe_.Subscribe<aurora::object_pose_t>(channels::kObjectPose,
+                                          [&](const auto&) { order.push_back("pose"); });
   auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
   // The test pattern's disc turns 4 degrees and moves 13 mm a frame: with the stability and
   // translation terms relaxed, frames 0, 3, 6 pass tau_R = 10 deg.

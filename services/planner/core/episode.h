@@ -1,5 +1,7 @@
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -7,15 +9,12 @@
 #include <optional>
 #include <vector>
 
-#include <Eigen/Core>
-#include <Eigen/Geometry>
-
 namespace aurora::planner {
 
 // A fused cloud as the planner keeps it: every keyframe with id < keyframes_through is in it.
 struct CloudSnapshot {
-  int64_t utime = -1;              // of the last keyframe integrated
-  int32_t keyframes_through = 0;   // keyframes 0 .. keyframes_through-1 are integrated
+  int64_t utime = -1;             // of the last keyframe integrated
+  int32_t keyframes_through = 0;  // keyframes 0 .. keyframes_through-1 are integrated
   int32_t num_points = 0;
   std::vector<Eigen::Vector3f> points_O;
   std::vector<Eigen::Vector3f> view_dirs_O;
@@ -51,7 +50,7 @@ class Episode {
  public:
   struct Options {
     double wait_timeout_s = 5.0;
-    size_t pose_history = 512;   // ~17 s at 30 Hz
+    size_t pose_history = 512;  // ~17 s at 30 Hz
     size_t cloud_history = 16;
   };
   explicit Episode(const Options& options);
@@ -59,8 +58,8 @@ class Episode {
   enum class Kind { kWait, kPlan, kEnd };
   struct Step {
     Kind kind = Kind::kWait;
-    int step = 0;                                // the plan's index in the episode
-    int64_t segment_end_utime = 0;               // the time the plan is for
+    int step = 0;                   // the plan's index in the episode
+    int64_t segment_end_utime = 0;  // the time the plan is for
     PlanFallback fallback = PlanFallback::kNone;
     std::shared_ptr<const PoseSnapshot> pose;    // may be null: no pose at all yet
     std::shared_ptr<const CloudSnapshot> cloud;  // never null (empty before any keyframe)
@@ -96,12 +95,12 @@ class Episode {
 
   const Options options_;
   bool active_ = false;
-  bool awaiting_ = false;       // a segment end (or the start) waits for its plan
+  bool awaiting_ = false;  // a segment end (or the start) waits for its plan
   double awaiting_since_s_ = 0;
   double budget_s_ = 0;
   int64_t start_utime_ = 0;
   int64_t segment_end_utime_ = 0;
-  int64_t pending_seq_ = -1;    // the command being executed
+  int64_t pending_seq_ = -1;  // the command being executed
   int step_ = 0;
   std::deque<std::shared_ptr<const PoseSnapshot>> poses_;
   std::map<int32_t, std::shared_ptr<const CloudSnapshot>> clouds_;  // by keyframes_through
