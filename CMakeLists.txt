@@ -17,6 +17,8 @@ else()
 endif()
 option(AURORA_WERROR "Treat compiler warnings as errors" ${_aurora_werror_default})
 option(AURORA_BUILD_TESTS "Build the test suite" ON)
+# The fuzz build (clang, build-fuzz/): only the libraries the fuzz targets need and the targets.
+option(AURORA_FUZZ_ONLY "Build only the libFuzzer targets (tests/fuzz/; needs clang)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
@@ -34,13 +36,15 @@ pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 find_package(Protobuf REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
-find_package(embree 3 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
-find_package(PCL 1.10 REQUIRED COMPONENTS common kdtree filters)
-find_package(Open3D REQUIRED)
+if(NOT AURORA_FUZZ_ONLY)
+  find_package(embree 3 REQUIRED)
+  find_package(PCL 1.10 REQUIRED COMPONENTS common kdtree filters)
+  find_package(Open3D REQUIRED)
+endif()
 
 find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)
 
@@ -50,7 +54,9 @@ set(AURORA_CONFIG_DIR ${CMAKE_SOURCE_DIR}/config)
 # --- The wire contract: lcmtypes/ -> C++ headers (and a Java jar for lcm-spy) in build/gen.
 file(GLOB AURORA_LCM_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/lcmtypes/*.lcm)
 aurora_lcm_cpp(aurora_lcmtypes ${AURORA_LCM_FILES})
-aurora_lcm_java_jar(aurora_lcmtypes_jar ${AURORA_LCM_FILES})
+if(NOT AURORA_FUZZ_ONLY)
+  aurora_lcm_java_jar(aurora_lcmtypes_jar ${AURORA_LCM_FILES})
+endif()
 
 # --- Config messages: *.proto -> C++ in build/gen.
 aurora_proto_library(aurora_proto
@@ -66,6 +72,12 @@ aurora_proto_library(aurora_proto
 )
 
 add_subdirectory(common)
+if(AURORA_FUZZ_ONLY)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
+  aurora_check_core_libraries()
+  return()
+endif()
 add_subdirectory(services)
 add_subdirectory(eval)
 add_subdirectory(tools)

@@ -14,7 +14,8 @@ function(aurora_lcm_cpp target)
     OUTPUT ${headers}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${out_dir}
     COMMAND ${LCM_GEN_EXECUTABLE} --cpp --cpp-std c++11 --cpp-hpath ${out_dir} ${ARGN}
-    DEPENDS ${ARGN}
+    COMMAND ${CMAKE_COMMAND} "-DHEADERS=${headers}" -P ${CMAKE_SOURCE_DIR}/cmake/BoundLcmArrays.cmake
+    DEPENDS ${ARGN} ${CMAKE_SOURCE_DIR}/cmake/BoundLcmArrays.cmake
     COMMENT "lcm-gen: C++ headers for ${target}"
     VERBATIM)
   add_custom_target(${target}_gen DEPENDS ${headers})

@@ -32,6 +32,7 @@ aurora_warnings(aurora_wire)
 add_library(aurora_bus STATIC
   bus/allocator_tuning.cc
   bus/bus.cc
+  bus/fault_injection.cc
   bus/event_loop.cc
   bus/lcm_url.cc
   bus/service_main.cc

@@ -77,3 +77,13 @@ add_test(NAME networked.late_fusion_start_recovers_every_keyframe
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(networked.late_fusion_start_recovers_every_keyframe PROPERTIES
   LABELS networked TIMEOUT 180 RUN_SERIAL TRUE)
+
+# Faults: messages dropped (10 %), or dropped, duplicated and reordered (1 % each), on every
+# channel of every service of a real-time episode: it completes, F@5 within 5 % of clean.
+add_test(NAME faults.dropped_duplicated_reordered_messages
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/run_in_netns.sh
+                 ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/faults_test.py
+                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(faults.dropped_duplicated_reordered_messages PROPERTIES
+  LABELS "faults;networked" TIMEOUT 300 RUN_SERIAL TRUE)

@@ -17,7 +17,14 @@ int64_t ReadFingerprint(const void* data, int size) {
   return static_cast<int64_t>(v);
 }
 
-Bus::Bus(lcm::LCM* lcm, BusOptions options) : lcm_(lcm), options_(std::move(options)) {}
+Bus::Bus(lcm::LCM* lcm, BusOptions options) : lcm_(lcm), options_(std::move(options)) {
+  if (options_.faults.any()) {
+    faults_ = std::make_unique<FaultInjector>(options_.faults, options_.owner);
+    std::fprintf(stderr, "[%s] fault injection on every publication: drop %.3f, duplicate %.3f, reorder %.3f\n",
+                 options_.owner.c_str(), options_.faults.drop, options_.faults.duplicate,
+                 options_.faults.reorder);
+  }
+}
 
 Bus::~Bus() {
   for (auto& sub : subscriptions_) {
@@ -36,6 +43,19 @@ void Bus::AddSubscription(std::unique_ptr<Subscription> sub) {
 }
 
 bool Bus::PublishRaw(const std::string& channel, const void* data, int size) {
+  if (faults_) {
+    const std::vector<FaultInjector::Message> out = faults_->Apply(channel, data, size);
+    counters_.injected_drops = faults_->dropped();
+    counters_.injected_duplicates = faults_->duplicated();
+    counters_.injected_reorders = faults_->reordered();
+    bool ok = true;
+    for (const FaultInjector::Message& m : out) ok = SendRaw(m.channel, m.bytes.data(), static_cast<int>(m.bytes.size())) && ok;
+    return ok;
+  }
+  return SendRaw(channel, data, size);
+}
+
+bool Bus::SendRaw(const std::string& channel, const void* data, int size) {
   if (lcm_->publish(channel, data, static_cast<unsigned int>(size)) != 0) {
     ++counters_.publish_failures;
     last_error_ = "publish failed on " + channel + " (" + std::to_string(size) + " bytes)";

@@ -10,6 +10,8 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "common/bus/fault_injection.h"
+
 namespace aurora::bus {
 
 struct BusCounters {
@@ -19,12 +21,17 @@ struct BusCounters {
   int64_t publish_failures = 0;
   int64_t decode_failures = 0;     // dropped: truncated, garbage, wrong type
   int64_t handler_exceptions = 0;  // a handler threw; caught here, never inside LCM's C frames
+  int64_t injected_drops = 0;      // fault injection (AURORA_FAULTS): not sent
+  int64_t injected_duplicates = 0;
+  int64_t injected_reorders = 0;
 };
 
 struct BusOptions {
   std::string owner = "aurora";            // shown in log lines ("[tracker] ...")
   double decode_error_log_interval_s = 5;  // at most one log line per channel per interval
   int queue_capacity = 30;                 // LCM's per-subscription queue
+  // Faults injected on publications (tests only); by default from AURORA_FAULTS.
+  FaultSpec faults = FaultSpecFromEnvironment();
 };
 
 // Typed publish/subscribe over an lcm::LCM that is given (udpm://, memq://, file://).
@@ -69,6 +76,7 @@ class Bus {
   };
 
   void AddSubscription(std::unique_ptr<Subscription> sub);
+  bool SendRaw(const std::string& channel, const void* data, int size);
   static void Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel,
                        Subscription* sub);
   void OnDecodeFailure(Subscription* sub, const std::string& why, int size);
@@ -81,6 +89,7 @@ class Bus {
   std::string last_error_;
   std::vector<std::unique_ptr<Subscription>> subscriptions_;
   std::vector<uint8_t> publish_buffer_;
+  std::unique_ptr<FaultInjector> faults_;  // null unless faults are configured
 };
 
 // Reads the 8-byte fingerprint an lcm-gen message starts with (big-endian).

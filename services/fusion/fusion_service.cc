@@ -85,18 +85,28 @@ FusionService::FusionService(const config::FusionOptions& options,
       last_mesh_ms_(context.status->Counter("last_mesh_ms")),
       keyframes_duplicate_(context.status->Counter("keyframes_duplicate")),
       keyframes_requested_(context.status->Counter("keyframes_requested")),
-      keyframes_through_(context.status->Counter("keyframes_through")) {
+      keyframes_through_(context.status->Counter("keyframes_through")),
+      clouds_resent_(context.status->Counter("clouds_resent")),
+      meshes_resent_(context.status->Counter("meshes_resent")) {
   context_.bus->Subscribe<aurora::keyframe_t>(
       channels::kKeyframe, [this](const aurora::keyframe_t& kf) { OnKeyframe(kf); });
   context_.bus->Subscribe<aurora::episode_control_t>(
       channels::kEpisode, [this](const aurora::episode_control_t& c) { OnEpisode(c); });
   context_.bus->Subscribe<aurora::object_pose_t>(
       channels::kObjectPose, [this](const aurora::object_pose_t& p) { OnPose(p); });
+  context_.bus->Subscribe<aurora::cloud_request_t>(
+      channels::kCloudRequest, [this](const aurora::cloud_request_t& r) { OnCloudRequest(r); });
   request_timer_ = context_.loop->AddPeriodic(options_.keyframe_request_period_s(),
                                               [this] { RequestMissing(); });
 }
 
 FusionService::~FusionService() { context_.loop->Cancel(request_timer_); }
+
+void FusionService::OnCloudRequest(const aurora::cloud_request_t&) {
+  if (fusion_.keyframes() == 0) return;  // nothing to say yet; the planner's wait is bounded
+  ++clouds_resent_;
+  PublishCloud(last_utime_, last_keyframe_id_);
+}
 
 void FusionService::OnPose(const aurora::object_pose_t& pose) {
   announced_ = std::max(announced_, pose.num_keyframes);
@@ -139,14 +149,23 @@ void FusionService::OnEpisode(const aurora::episode_control_t& control) {
     through_ = 0;
     keyframes_through_ = 0;
     missing_seen_.clear();
+    mesh_.reset();
+    mesh_keyframes_ = -1;
     return;
   }
   if (control.command != aurora::episode_control_t::COMMAND_STOP) return;
+  if (mesh_ && mesh_keyframes_ == fusion_.keyframes()) {
+    ++meshes_resent_;
+    context_.bus->Publish(channels::kMesh, *mesh_);
+    return;
+  }
   try {
     const MeshResult result = ExtractMesh(fusion_.Cloud(), options_.meshing());
     last_mesh_ms_ = static_cast<int64_t>(1e3 * result.seconds);
     ++meshes_;
-    context_.bus->Publish(channels::kMesh, ToLcm(result, last_utime_));
+    mesh_ = ToLcm(result, last_utime_);
+    mesh_keyframes_ = fusion_.keyframes();
+    context_.bus->Publish(channels::kMesh, *mesh_);
   } catch (const std::invalid_argument& e) {
     context_.status->ReportError(std::string("no mesh at the episode's end: ") + e.what());
   }
@@ -179,6 +198,7 @@ void FusionService::OnKeyframe(const aurora::keyframe_t& msg) {
   while (integrated_.count(through_) != 0) ++through_;
   keyframes_through_ = through_;
   announced_ = std::max(announced_, through_);
+  last_keyframe_id_ = kf.id;
   PublishCloud(last_utime_, kf.id);
 }
 

@@ -1,7 +1,9 @@
 #pragma once
 
+#include <optional>
 #include <set>
 
+#include "aurora/cloud_request_t.hpp"
 #include "aurora/episode_control_t.hpp"
 #include "aurora/keyframe_t.hpp"
 #include "aurora/mesh_t.hpp"
@@ -40,6 +42,7 @@ class FusionService {
   void OnEpisode(const aurora::episode_control_t& control);
   void OnPose(const aurora::object_pose_t& pose);
   void RequestMissing();
+  void OnCloudRequest(const aurora::cloud_request_t& request);
   void PublishCloud(int64_t utime, int32_t last_keyframe_id);
 
   const config::FusionOptions options_;
@@ -52,6 +55,11 @@ class FusionService {
   int32_t announced_ = 0;           // keyframes the tracker says it has made
   std::set<int32_t> missing_seen_;  // missing at the previous request tick
   bus::EventLoop::TimerId request_timer_ = 0;
+  int32_t last_keyframe_id_ = -1;
+  // The episode's mesh, kept so that a repeated STOP (the planner repeats it until it sees a
+  // mesh) is answered without meshing again when no keyframe came since.
+  std::optional<aurora::mesh_t> mesh_;
+  int32_t mesh_keyframes_ = -1;
   int64_t& keyframes_received_;
   int64_t& keyframes_refused_;
   int64_t& cloud_points_;
@@ -61,6 +69,8 @@ class FusionService {
   int64_t& keyframes_duplicate_;
   int64_t& keyframes_requested_;
   int64_t& keyframes_through_;
+  int64_t& clouds_resent_;
+  int64_t& meshes_resent_;
 };
 
 }  // namespace aurora::fusion

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "aurora/cloud_request_t.hpp"
 #include "aurora/hand_command_t.hpp"
 #include "aurora/plan_record_t.hpp"
 #include "common/bus/channels.h"
@@ -50,7 +51,9 @@ PlannerService::PlannerService(const config::PlannerOptions& options,
       episodes_(context.status->Counter("episodes")),
       waits_for_fusion_(context.status->Counter("waits_for_fusion")),
       fallback_plans_(context.status->Counter("fallback_plans")),
-      commands_resent_(context.status->Counter("commands_resent")) {
+      commands_resent_(context.status->Counter("commands_resent")),
+      cloud_requests_(context.status->Counter("cloud_requests")),
+      stops_resent_(context.status->Counter("stops_resent")) {
   try {
     strategy_ = MakeStrategy(options.strategy(), options);
   } catch (const std::invalid_argument& e) {
@@ -79,8 +82,20 @@ PlannerService::PlannerService(const config::PlannerOptions& options,
   context_.bus->Subscribe<aurora::episode_control_t>(
       channels::kEpisode, [this](const aurora::episode_control_t& c) { OnEpisode(c); });
   // The bounded waits: a plan that waits for data is looked at again at least this often.
+  context_.bus->Subscribe<aurora::mesh_t>(channels::kMesh,
+                                          [this](const aurora::mesh_t&) { stop_unacked_ = false; });
   wait_timer_ = context_.loop->AddPeriodic(0.1, [this] {
     ResendUnacknowledged();
+    if (stop_unacked_ && clock::MonotonicSeconds() - stop_sent_s_ >= options_.stop_retry_s()) {
+      if (stops_sent_ > options_.command_retries()) {
+        stop_unacked_ = false;
+        context_.status->ReportError("no mesh from fusion after " + std::to_string(stops_sent_) +
+                                     " episode STOPs; giving up");
+      } else {
+        ++stops_resent_;
+        PublishStop();
+      }
+    }
     MaybePlan();
   });
 }
@@ -151,6 +166,18 @@ void PlannerService::MaybePlan() {
   if (held_) return;  // a decision is with the runner's hook
   const Episode::Step s = episode_.Next(clock::MonotonicSeconds());
   if (s.kind == Episode::Kind::kWait) {
+    // The last cloud may have been lost: ask fusion for it again, once a second.
+    const double now_s = clock::MonotonicSeconds();
+    if (s.waiting_for_cloud && s.waited_s >= options_.cloud_request_after_s() &&
+        now_s - last_cloud_request_s_ >= options_.cloud_request_after_s()) {
+      aurora::cloud_request_t request{};
+      request.utime = clock::WallClockUtime();
+      request.requester = "planner";
+      request.keyframes_wanted = s.keyframes_wanted;
+      context_.bus->Publish(channels::kCloudRequest, request);
+      ++cloud_requests_;
+      last_cloud_request_s_ = now_s;
+    }
     if (episode_.awaiting_plan() && wait_counted_for_step_ != episode_.step()) {
       wait_counted_for_step_ = episode_.step();
       ++waits_for_fusion_;
@@ -278,13 +305,22 @@ void PlannerService::Command(int8_t axis, int64_t utime) {
 void PlannerService::EndEpisode(int64_t utime) {
   if (on_end_) on_end_(input_);
   Command(aurora::hand_command_t::AXIS_STOP, utime);
+  stop_utime_ = utime;
+  stops_sent_ = 0;
+  stop_unacked_ = true;
+  PublishStop();
+  done_ = true;
+}
+
+void PlannerService::PublishStop() {
   aurora::episode_control_t stop{};
-  stop.utime = utime;
+  stop.utime = stop_utime_;
   stop.command = aurora::episode_control_t::COMMAND_STOP;
   stop.planner = strategy_->name();
   stop.budget_s = episode_.budget_s();
   context_.bus->Publish(channels::kEpisode, stop);
-  done_ = true;
+  ++stops_sent_;
+  stop_sent_s_ = clock::MonotonicSeconds();
 }
 
 }  // namespace aurora::planner

@@ -7,6 +7,7 @@
 
 #include "aurora/episode_control_t.hpp"
 #include "aurora/hand_state_t.hpp"
+#include "aurora/mesh_t.hpp"
 #include "aurora/object_pose_t.hpp"
 #include "aurora/point_cloud_t.hpp"
 #include "common/bus/service_context.h"
@@ -60,6 +61,7 @@ class PlannerService {
   void Commit(const Decision& d, float planning_ms);  // plan record, command, next step
   void Command(int8_t axis, int64_t utime);
   void ResendUnacknowledged();
+  void PublishStop();
   void EndEpisode(int64_t utime);
 
   const config::PlannerOptions options_;
@@ -83,13 +85,21 @@ class PlannerService {
   int8_t unacked_axis_ = -1;
   double unacked_since_s_ = 0;
   int resends_of_command_ = 0;
-  int wait_counted_for_step_ = -1;  // waits_for_fusion counts each step's wait once
+  int wait_counted_for_step_ = -1;
+  double last_cloud_request_s_ = -1e300;
+  // The episode STOP is repeated every stop_retry_s until fusion's mesh is seen.
+  bool stop_unacked_ = false;
+  double stop_sent_s_ = 0;
+  int stops_sent_ = 0;
+  int64_t stop_utime_ = 0;  // waits_for_fusion counts each step's wait once
 
   int64_t& commands_;
   int64_t& episodes_;
   int64_t& waits_for_fusion_;
   int64_t& fallback_plans_;
   int64_t& commands_resent_;
+  int64_t& cloud_requests_;
+  int64_t& stops_resent_;
 };
 
 }  // namespace aurora::planner

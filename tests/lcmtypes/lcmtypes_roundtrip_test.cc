@@ -2,6 +2,9 @@
 // survive, and every truncation of the bytes is refused by the bus decoder.
 #include <dirent.h>
 
+#include <algorithm>
+#include <exception>
+
 #include <cstdint>
 #include <random>
 #include <set>
@@ -10,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "aurora/camera_intrinsics_t.hpp"
+#include "aurora/cloud_request_t.hpp"
 #include "aurora/episode_control_t.hpp"
 #include "aurora/hand_command_t.hpp"
 #include "aurora/hand_state_t.hpp"
@@ -176,6 +180,11 @@ void Fill(hand_command_t* m, Rng& r) {
   m->segment_duration_s = D(r);
   m->source_session = L(r);
 }
+void Fill(cloud_request_t* m, Rng& r) {
+  m->utime = L(r);
+  m->requester = S(r);
+  m->keyframes_wanted = I(r);
+}
 void Fill(keyframe_request_t* m, Rng& r) {
   m->utime = L(r);
   m->requester = S(r);
@@ -234,7 +243,8 @@ class RoundTripTest : public ::testing::Test {};
 using AllTypes = ::testing::Types<pose_t, camera_intrinsics_t, image_t, rgbd_frame_t,
                                   object_pose_t, keyframe_t, point_cloud_t, mesh_t,
                                   plan_record_t, hand_command_t, hand_state_t,
-                                  episode_control_t, service_status_t, keyframe_request_t>;
+                                  episode_control_t, service_status_t, keyframe_request_t,
+                                  cloud_request_t>;
 TYPED_TEST_SUITE(RoundTripTest, AllTypes);
 
 TYPED_TEST(RoundTripTest, EncodeDecodeEncodeIsIdentical) {
@@ -280,6 +290,36 @@ TYPED_TEST(RoundTripTest, EveryTruncationIsRefused) {
   EXPECT_EQ(handled, 1);
 }
 
+// lcm-gen sizes a variable array from its count before reading it; our build bounds every
+// count by the bytes left (cmake/BoundLcmArrays.cmake). Without that, 0x7fffffff in any count
+// asks for gigabytes and throws std::bad_alloc / std::length_error out of the decoder.
+TYPED_TEST(RoundTripTest, AHugeOrNegativeCountAnywhereIsRefusedWithoutAllocating) {
+  Rng rng(3);
+  TypeParam msg;
+  Fill(&msg, rng);
+  const std::vector<uint8_t> bytes = testing::Encode(msg);
+  int refused = 0, tried = 0;
+  const size_t step = std::max<size_t>(1, bytes.size() / 2000);
+  for (const uint8_t fill : {uint8_t{0x7f}, uint8_t{0xff}}) {  // 0x7fffffff and -1
+    for (size_t at = 8; at + 4 <= bytes.size(); at += step) {
+      std::vector<uint8_t> bad = bytes;
+      bad[at] = fill;
+      bad[at + 1] = bad[at + 2] = bad[at + 3] = 0xff;
+      TypeParam decoded;
+      int rc = 0;
+      try {
+        rc = decoded.decode(bad.data(), 0, static_cast<int>(bad.size()));
+      } catch (const std::exception& e) {
+        FAIL() << "decoding threw at byte " << at << ": " << e.what();
+      }
+      ++tried;
+      refused += rc < 0;
+    }
+  }
+  EXPECT_GT(tried, 0);
+  if (msg.getEncodedSize() > 64) EXPECT_GT(refused, 0);  // some patch hit a count or a length
+}
+
 TEST(LcmTypesTest, EveryLcmFileHasARoundTripTest) {
   std::set<std::string> files;
   DIR* dir = opendir(AURORA_LCMTYPES_DIR);
@@ -296,7 +336,8 @@ TEST(LcmTypesTest, EveryLcmFileHasARoundTripTest) {
   for (const char* t : {"pose_t", "camera_intrinsics_t", "image_t", "rgbd_frame_t",
                                "object_pose_t", "keyframe_t", "point_cloud_t", "mesh_t",
                                "plan_record_t", "hand_command_t", "hand_state_t",
-                               "episode_control_t", "service_status_t", "keyframe_request_t"}) {
+                               "episode_control_t", "service_status_t", "keyframe_request_t",
+                        "cloud_request_t"}) {
     covered.insert(t);
   }
   EXPECT_EQ(files, covered) << "add the new type to AllTypes and give it a Fill()";

@@ -81,7 +81,8 @@ Episode::Step Episode::Next(double now_s) {
   if (!active_ || !awaiting_) return s;
   s.step = step_;
   s.segment_end_utime = segment_end_utime_;
-  const bool timed_out = now_s - awaiting_since_s_ >= options_.wait_timeout_s;
+  s.waited_s = now_s - awaiting_since_s_;
+  const bool timed_out = s.waited_s >= options_.wait_timeout_s;
 
   s.pose = FirstPoseAtOrAfter(segment_end_utime_);
   if (!s.pose) {
@@ -92,7 +93,9 @@ Episode::Step Episode::Next(double now_s) {
   s.keyframes_wanted = s.pose ? s.pose->keyframes : -1;
   s.cloud = CloudOf(std::max(0, s.keyframes_wanted));
   if (!s.cloud) {
+    s.waiting_for_cloud = true;
     if (!timed_out) return s;
+    s.waiting_for_cloud = false;
     if (s.fallback == PlanFallback::kNone) s.fallback = PlanFallback::kFusionTimeout;
     s.cloud = latest_cloud();
   }

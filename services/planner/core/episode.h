@@ -64,6 +64,8 @@ class Episode {
     std::shared_ptr<const PoseSnapshot> pose;    // may be null: no pose at all yet
     std::shared_ptr<const CloudSnapshot> cloud;  // never null (empty before any keyframe)
     int32_t keyframes_wanted = 0;                // K (-1: unknown, no pose)
+    bool waiting_for_cloud = false;  // kWait: the pose is in, the cloud of its keyframes is not
+    double waited_s = 0;             // kWait: since the segment end was seen
   };
 
   // Events. `utime` is rig time from the messages; `now_s` the monotonic clock, used only

@@ -1,0 +1,98 @@
+"""A short real-time rig session for the networked tests: the shipped configs (copied and
+edited), every service a process on udpm://, lcm-logger recording, the episode's report from
+the log. Run inside tests/integration/run_in_netns.sh."""
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+URL = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"
+SERVICES = ("tracker", "fusion", "planner", "camera", "hand")
+
+
+def replace(path, pattern, new):
+    with open(path) as f:
+        text = f.read()
+    text, n = re.subn(pattern, new, text, flags=re.M)
+    assert n == 1, (path, pattern)
+    with open(path, "w") as f:
+        f.write(text)
+
+
+class Session:
+    """One real-time episode of `budget_s` with the `fixed` schedule. `late` maps a service to
+    a start delay (s); `env` is added to every service's environment."""
+
+    def __init__(self, bin_dir, budget_s=12, late=None, env=None, hand_waits_for=("tracker", "planner")):
+        self.bin = bin_dir
+        self.budget_s = budget_s
+        self.tmp = tempfile.mkdtemp(prefix="aurora_rig_")
+        self.cfg = os.path.join(self.tmp, "config")
+        shutil.copytree(os.path.join(ROOT, "config"), self.cfg)
+        waits = ", ".join('"%s"' % s for s in hand_waits_for)
+        replace(os.path.join(self.cfg, "hand.pbtxt"), r"^start_after:.*$", "start_after: [%s]" % waits)
+        replace(os.path.join(self.cfg, "planner.pbtxt"), r"^strategy:.*$", 'strategy: "fixed"')
+        replace(os.path.join(self.cfg, "planner.pbtxt"), r"^budget_s:.*$", "budget_s: %d" % budget_s)
+        self.late = late or {}
+        self.env = dict(os.environ, **(env or {}))
+        self.log = os.path.join(self.tmp, "session.lcmlog")
+        self.report_dir = os.path.join(self.tmp, "report")
+
+    def run(self):
+        out = open(os.path.join(self.tmp, "services.log"), "w")
+        procs = [subprocess.Popen(["lcm-logger", "--lcm-url=" + URL, "--quiet", self.log],
+                                  stdout=out, stderr=subprocess.STDOUT)]
+        time.sleep(0.5)
+        t0 = time.time()
+        pending = sorted(SERVICES, key=lambda s: self.late.get(s, 0))
+        while pending:
+            name = pending[0]
+            wait = t0 + self.late.get(name, 0) - time.time()
+            if wait > 0:
+                time.sleep(wait)
+            procs.append(subprocess.Popen(
+                [os.path.join(self.bin, "aurora-" + name), "--config",
+                 os.path.join(self.cfg, name + ".pbtxt"), "--lcm-url", URL],
+                stdout=out, stderr=subprocess.STDOUT, env=self.env))
+            pending.pop(0)
+        deadline = time.time() + self.budget_s + 30
+        while time.time() < deadline:
+            time.sleep(1.0)
+            with open(self.log, "rb") as f:
+                if b"AURORA_MESH" in f.read():
+                    time.sleep(1.0)
+                    break
+        for p in reversed(procs):
+            p.send_signal(signal.SIGINT)
+        for p in procs:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+        out.close()
+        self.scored = subprocess.run([os.path.join(self.bin, "aurora-run"), "--from-log", self.log, "--out",
+                                      self.report_dir], capture_output=True, text=True, timeout=120)
+        self.summary = subprocess.run([os.path.join(self.bin, "aurora-log-summary"), self.log],
+                                      capture_output=True, text=True, timeout=60).stdout
+        return self
+
+    def report(self):
+        with open(os.path.join(self.report_dir, "report.json")) as f:
+            return json.load(f)
+
+    def counter(self, service, name):
+        """A counter from the service's last heartbeat in the log (None when absent)."""
+        for line in self.summary.splitlines():
+            if line.startswith(service + " "):
+                m = re.search(r"\b%s=(-?\d+)" % re.escape(name), line)
+                return int(m.group(1)) if m else None
+        return None
+
+    def cleanup(self):
+        if not os.environ.get("AURORA_KEEP_TMP"):
+            shutil.rmtree(self.tmp, ignore_errors=True)
