@@ -22,30 +22,34 @@ def expand_word(word, variables, fail):
     """Expand ``${NAME}`` and ``$NAME``; a ``$`` before anything else is kept."""
     out, pos = [], 0
     while pos < len(word):
-        if word[pos] != "$":
+        name, end = variable_at(word, pos, fail)
+        if name is None:
             out.append(word[pos])
-            pos += 1
-            continue
-        if word.startswith("{", pos + 1):
-            end = word.find("}", pos + 2)
-            if end < 0:
-                fail(f"unterminated '${{' in {word!r}")
-            name = word[pos + 2:end]
-            if not NAME_RE.fullmatch(name):
-                fail(f"invalid variable name ${{{name}}}")
-            pos = end + 1
-        else:
-            match = NAME_RE.match(word, pos + 1)
-            if not match:
-                out.append("$")
-                pos += 1
-                continue
-            name, pos = match.group(0), match.end()
-        if name not in variables:
+        elif name not in variables:
             fail(f"undefined variable ${{{name}}} in exec (set it in the environment "
                  f"or pass --var {name}=VALUE)")
-        out.append(variables[name])
+        else:
+            out.append(variables[name])
+        pos = end
     return "".join(out)
+
+
+def variable_at(word, pos, fail):
+    """(name, end) of the variable reference at ``pos``, or (None, pos + 1)."""
+    if word[pos] != "$":
+        return None, pos + 1
+    if word.startswith("{", pos + 1):
+        end = word.find("}", pos + 2)
+        if end < 0:
+            fail(f"unterminated '${{' in {word!r}")
+        name = word[pos + 2:end]
+        if not NAME_RE.fullmatch(name):
+            fail(f"invalid variable name ${{{name}}}")
+        return name, end + 1
+    match = NAME_RE.match(word, pos + 1)
+    if not match:
+        return None, pos + 1
+    return match.group(0), match.end()
 
 
 def expand_command(cmd, variables, path):

@@ -332,6 +332,11 @@ def load_config(path):
         text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
         raise Refused(f"cannot read {path}: {error}")
+    return parse_config(text, path)
+
+
+def parse_config(text, path):
+    """The Config a .pmd text describes; ``path`` only names it in refusals."""
     config = Parser(text, path).parse()
     validate_config(config)
     return config

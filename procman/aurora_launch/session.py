@@ -176,32 +176,38 @@ class Session:
 
     # -- starting
     def start(self, run):
-        spec = run.spec
         run.start_count += 1
-        number = run.start_count
         try:
             with open(run.log_path, "ab") as log:
                 run.popen = subprocess.Popen(
-                    spec.argv, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                    env=run.env, start_new_session=True)
+                    run.spec.argv, stdin=subprocess.DEVNULL, stdout=log,
+                    stderr=subprocess.STDOUT, env=run.env, start_new_session=True)
         except OSError as error:
-            run.write_log_line(f"start #{number} failed: {error}")
-            run.state = FAILED
-            run.lives.append({"start_utc": utc_text(), "pid": None, "error": str(error)})
-            self.problem(f'cmd "{run.name}" could not start {spec.argv[0]!r}: {error}')
-            self.stop_requested = self.stop_requested or f"{run.name} failed to start"
-            self.write_manifest()
+            self.record_start_failure(run, error)
             return False
+        self.record_start(run)
+        return True
+
+    def record_start(self, run):
         # The child may already be writing; O_APPEND keeps both intact.
-        run.write_log_line(f"start #{number} pid {run.popen.pid} argv {shlex.join(spec.argv)}")
+        run.write_log_line(f"start #{run.start_count} pid {run.popen.pid} "
+                           f"argv {shlex.join(run.spec.argv)}")
         run.state = RUNNING
         run.started_at = time.monotonic()
         run.lives.append({"start_utc": utc_text(), "pid": run.popen.pid})
         if run not in self.start_order:
             self.start_order.append(run)
-        self.info(f"start {run.name} pid {run.popen.pid} (#{number})")
+        self.info(f"start {run.name} pid {run.popen.pid} (#{run.start_count})")
         self.write_manifest()
-        return True
+
+    def record_start_failure(self, run, error):
+        """A command that cannot start ends the session (its programs were checked)."""
+        run.write_log_line(f"start #{run.start_count} failed: {error}")
+        run.state = FAILED
+        run.lives.append({"start_utc": utc_text(), "pid": None, "error": str(error)})
+        self.problem(f'cmd "{run.name}" could not start {run.spec.argv[0]!r}: {error}')
+        self.stop_requested = self.stop_requested or f"{run.name} failed to start"
+        self.write_manifest()
 
     # -- exits
     def record_exit(self, run):
