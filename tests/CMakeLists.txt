@@ -87,3 +87,11 @@ add_test(NAME faults.dropped_duplicated_reordered_messages
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(faults.dropped_duplicated_reordered_messages PROPERTIES
   LABELS "faults;networked" TIMEOUT 300 RUN_SERIAL TRUE)
+
+# The launcher package's parser and exec-word expansion, tested on the modules directly.
+foreach(t pmd exec_words)
+  add_test(NAME procman.${t}
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/procman/${t}_test.py
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(procman.${t} PROPERTIES LABELS "procman;unit" TIMEOUT 60)
+endforeach()
