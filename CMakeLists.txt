@@ -41,6 +41,8 @@ find_package(ZLIB REQUIRED)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 find_package(PCL 1.10 REQUIRED COMPONENTS common kdtree filters)
 find_package(Open3D REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)          # every binary's flags
+find_package(nlohmann_json 3 REQUIRED)       # report.json, replay.json, the benches' JSON line
 
 find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)
 

@@ -2,7 +2,7 @@
 # figures and, as its last line, one JSON object with them.
 function(aurora_bench name)
   add_executable(aurora-bench-${name} ${name}_bench.cc)
-  target_link_libraries(aurora-bench-${name} PRIVATE ${ARGN})
+  target_link_libraries(aurora-bench-${name} PRIVATE ${ARGN} CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_compile_definitions(aurora-bench-${name} PRIVATE
     AURORA_CONFIG_DIR_FOR_BENCH="${AURORA_CONFIG_DIR}")
   aurora_warnings(aurora-bench-${name})

@@ -4,17 +4,18 @@
 // KeepLargeBuffersInHeap() as every service uses it.
 #include <algorithm>
 #include <cstdio>
+#include <lcm/lcm-cpp.hpp>
 #include <vector>
 
-#include <lcm/lcm-cpp.hpp>
-
+#include "bench/bench_json.h"
 #include "common/bus/allocator_tuning.h"
 #include "common/bus/bus.h"
-#include "common/clock/clock.h"
 #include "common/bus/event_loop.h"
+#include "common/clock/clock.h"
 #include "common/config/rig_calibration.h"
 #include "services/camera/camera_service.h"
 #include "services/camera/core/test_pattern_source.h"
+#include "tools/flags.h"
 
 namespace {
 
@@ -72,7 +73,12 @@ void Print(const char* title, const Figures& f) {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  CLI::App app{
+      "RGB-D frames over memq://: render, to wire, transfer; glibc defaults against "
+      "KeepLargeBuffersInHeap.",
+      "aurora-bench-bus"};
+  if (const auto code = aurora::tools::ParseFlags(app, argc, argv)) return *code;
   const aurora::config::Rig rig =
       aurora::config::LoadRig(std::string(AURORA_CONFIG_DIR_FOR_BENCH) + "/rig_calibration.pbtxt");
   constexpr int kFrames = 200;
@@ -85,13 +91,17 @@ int main() {
   Print("KeepLargeBuffersInHeap (as the services run):", tuned);
   const double speedup = reference.total_ms() / tuned.total_ms();
   std::printf("speed-up %.1fx\n", speedup);
-  std::printf("{\"bench\":\"bus\",\"frame_bytes\":%d,\"frames\":%d,"
-              "\"reference\":{\"render_ms\":%.4f,\"to_wire_ms\":%.4f,\"memq_transfer_ms\":%.4f,"
-              "\"frames_per_s\":%.1f},"
-              "\"tuned\":{\"render_ms\":%.4f,\"to_wire_ms\":%.4f,\"memq_transfer_ms\":%.4f,"
-              "\"frames_per_s\":%.1f},\"speedup\":%.2f}\n",
-              tuned.bytes, kFrames, reference.render_ms, reference.to_wire_ms,
-              reference.transfer_ms, 1e3 / reference.total_ms(), tuned.render_ms,
-              tuned.to_wire_ms, tuned.transfer_ms, 1e3 / tuned.total_ms(), speedup);
+  auto figures = [](const Figures& f) {
+    return aurora::bench::Json{{"render_ms", aurora::bench::Round(f.render_ms, 4)},
+                               {"to_wire_ms", aurora::bench::Round(f.to_wire_ms, 4)},
+                               {"memq_transfer_ms", aurora::bench::Round(f.transfer_ms, 4)},
+                               {"frames_per_s", aurora::bench::Round(1e3 / f.total_ms(), 1)}};
+  };
+  aurora::bench::PrintJsonLine({{"bench", "bus"},
+                                {"frame_bytes", tuned.bytes},
+                                {"frames", kFrames},
+                                {"reference", figures(reference)},
+                                {"tuned", figures(tuned)},
+                                {"speedup", aurora::bench::Round(speedup, 2)}});
   return reference.received == kFrames && tuned.received == kFrames ? 0 : 1;
 }

@@ -6,17 +6,19 @@
 #include <cstdio>
 #include <vector>
 
-#include "common/sim/sim_scene.h"
+#include "bench/bench_json.h"
 #include "common/bus/allocator_tuning.h"
 #include "common/clock/clock.h"
+#include "common/config/config_loader.h"
 #include "common/config/rig_calibration.h"
 #include "common/mesh/object_library.h"
 #include "common/sim/hand_model.h"
+#include "common/sim/sim_scene.h"
 #include "services/camera/camera_service.h"
 #include "services/camera/core/sim_renderer.h"
 #include "services/camera/core/sim_source.h"
 #include "services/hand/core/hand_backend.h"
-#include "common/config/config_loader.h"
+#include "tools/flags.h"
 
 namespace {
 
@@ -72,7 +74,12 @@ Result Measure(const aurora::config::Rig& rig, const std::string& object_name, i
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  CLI::App app{
+      "The sim camera (640x576) per object: render, raw and compressed frame rates; the sim hand "
+      "tick.",
+      "aurora-bench-camera"};
+  if (const auto code = aurora::tools::ParseFlags(app, argc, argv)) return *code;
   aurora::bus::KeepLargeBuffersInHeap();
   const aurora::config::Rig rig =
       aurora::config::LoadRig(std::string(AURORA_CONFIG_DIR_FOR_BENCH) + "/rig_calibration.pbtxt");
@@ -81,8 +88,7 @@ int main() {
   std::printf("%-13s %10s %9s %12s %11s %12s %10s\n", "object", "render ms", "raw ms", "raw fps",
               "compr. ms", "compr. fps", "KB/frame");
   double worst_raw_fps = 1e9, worst_compressed_fps = 1e9, sum_render = 0;
-  std::string json = "{\"bench\":\"camera\",\"width\":640,\"height\":576,\"objects\":{";
-  bool first = true;
+  aurora::bench::Json objects = aurora::bench::Json::object();
   for (const std::string& name : aurora::mesh::KnownObjectNames()) {
     const Result r = Measure(rig, name, kFrames);
     const double raw_fps = 1e3 / (r.render_ms + r.raw_ms);
@@ -92,13 +98,10 @@ int main() {
     sum_render += r.render_ms;
     std::printf("%-13s %10.3f %9.3f %12.0f %11.3f %12.0f %10.0f\n", name.c_str(), r.render_ms,
                 r.raw_ms, raw_fps, r.compressed_ms, c_fps, r.compressed_bytes / 1e3);
-    char buf[256];
-    std::snprintf(buf, sizeof(buf),
-                  "%s\"%s\":{\"render_ms\":%.4f,\"raw_fps\":%.1f,\"compressed_fps\":%.1f,"
-                  "\"compressed_bytes\":%d}",
-                  first ? "" : ",", name.c_str(), r.render_ms, raw_fps, c_fps, r.compressed_bytes);
-    json += buf;
-    first = false;
+    objects[name] = {{"render_ms", aurora::bench::Round(r.render_ms, 4)},
+                     {"raw_fps", aurora::bench::Round(raw_fps, 1)},
+                     {"compressed_fps", aurora::bench::Round(c_fps, 1)},
+                     {"compressed_bytes", r.compressed_bytes}};
   }
   std::printf("worst object: %.0f frames/s raw, %.0f frames/s compressed (target >= 100)\n",
               worst_raw_fps, worst_compressed_fps);
@@ -114,11 +117,15 @@ int main() {
   const double tick_us = 1e6 * (aurora::clock::MonotonicSeconds() - t0) / kTicks;
   std::printf("sim hand: %.1f us per control tick -> %.0f ticks/s (rig rate %.0f Hz)\n", tick_us,
               1e6 / tick_us, hand_options.control_rate_hz());
-  char tail[300];
-  std::snprintf(tail, sizeof(tail),
-                "},\"min_raw_fps\":%.1f,\"min_compressed_fps\":%.1f,\"target_fps\":100,"
-                "\"hand_tick_us\":%.2f,\"hand_ticks_per_s\":%.0f}",
-                worst_raw_fps, worst_compressed_fps, tick_us, 1e6 / tick_us);
-  std::printf("%s%s\n", json.c_str(), tail);
+  aurora::bench::PrintJsonLine(
+      {{"bench", "camera"},
+       {"width", 640},
+       {"height", 576},
+       {"objects", objects},
+       {"min_raw_fps", aurora::bench::Round(worst_raw_fps, 1)},
+       {"min_compressed_fps", aurora::bench::Round(worst_compressed_fps, 1)},
+       {"target_fps", 100},
+       {"hand_tick_us", aurora::bench::Round(tick_us, 2)},
+       {"hand_ticks_per_s", aurora::bench::Round(1e6 / tick_us, 0)}});
   return 0;
 }

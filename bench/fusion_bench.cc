@@ -6,16 +6,19 @@
 #include <cstdio>
 #include <vector>
 
+#include "bench/bench_json.h"
 #include "common/bus/allocator_tuning.h"
 #include "common/clock/clock.h"
 #include "common/config/config_loader.h"
 #include "common/config/rig_calibration.h"
+#include "common/geometry/angles.h"
 #include "common/mesh/object_library.h"
 #include "common/sim/hand_model.h"
 #include "common/sim/sim_scene.h"
 #include "services/camera/core/sim_renderer.h"
 #include "services/fusion/core/fusion.h"
 #include "services/fusion/fusion_service.h"
+#include "tools/flags.h"
 
 namespace {
 
@@ -31,14 +34,15 @@ int main() {
   aurora::bus::KeepLargeBuffersInHeap();
   const std::string dir = AURORA_CONFIG_DIR_FOR_BENCH;
   const aurora::config::Rig rig = aurora::config::LoadRig(dir + "/rig_calibration.pbtxt");
-  const auto options = aurora::config::LoadConfig<aurora::config::FusionOptions>(dir + "/fusion.pbtxt");
+  const auto options =
+      aurora::config::LoadConfig<aurora::config::FusionOptions>(dir + "/fusion.pbtxt");
   constexpr int kKeyframes = 60;  // 10 degrees apart: a bit more than a 30 s episode gives
   std::printf("fusion per keyframe (voxel %.1f mm), %d keyframes per object, one core\n",
               1e3 * options.voxel_size_m(), kKeyframes);
-  std::printf("%-13s %12s %12s %12s %10s\n", "object", "integrate ms", "to wire ms", "max ms", "points");
+  std::printf("%-13s %12s %12s %12s %10s\n", "object", "integrate ms", "to wire ms", "max ms",
+              "points");
   double worst_median = 0;
-  std::string json = "{\"bench\":\"fusion\",\"objects\":{";
-  bool first = true;
+  aurora::bench::Json objects = aurora::bench::Json::object();
   for (const std::string& name : aurora::mesh::KnownObjectNames()) {
     const aurora::mesh::ObjectModel object = aurora::mesh::MakeObject(name);
     const aurora::sim::HandModel hand(aurora::sim::BoundingRadius(object.mesh));
@@ -49,9 +53,10 @@ int main() {
     std::vector<double> integrate, wire;
     for (int k = 0; k < kKeyframes; ++k) {
       Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
-      X_WO.linear() = (Eigen::AngleAxisd(k * 10.0 * M_PI / 180, Eigen::Vector3d::UnitZ()) *
-                       Eigen::AngleAxisd((k / 12) * 0.5, Eigen::Vector3d::UnitX()))
-                          .toRotationMatrix();
+      X_WO.linear() =
+          (Eigen::AngleAxisd(aurora::geometry::DegToRad(k * 10.0), Eigen::Vector3d::UnitZ()) *
+           Eigen::AngleAxisd((k / 12) * 0.5, Eigen::Vector3d::UnitX()))
+              .toRotationMatrix();
       X_WO.translation() = hand.ObjectCenter_W();
       aurora::camera::SimFrame f;
       renderer.Render(X_WO, hand.GaitJoints(aurora::sim::Axis::kPosZ, 0.3 * k), k, &f);
@@ -76,14 +81,17 @@ int main() {
     const double mx = *std::max_element(integrate.begin(), integrate.end());
     worst_median = std::max(worst_median, m + w);
     std::printf("%-13s %12.3f %12.3f %12.3f %10zu\n", name.c_str(), m, w, mx, fusion.size());
-    char buf[200];
-    std::snprintf(buf, sizeof(buf), "%s\"%s\":{\"integrate_ms\":%.4f,\"to_wire_ms\":%.4f,\"max_ms\":%.4f,\"points\":%zu}",
-                  first ? "" : ",", name.c_str(), m, w, mx, fusion.size());
-    json += buf;
-    first = false;
+    objects[name] = {{"integrate_ms", aurora::bench::Round(m, 4)},
+                     {"to_wire_ms", aurora::bench::Round(w, 4)},
+                     {"max_ms", aurora::bench::Round(mx, 4)},
+                     {"points", fusion.size()}};
   }
-  std::printf("worst object: %.2f ms per keyframe (median, integrate + cloud message; target <= 10)\n",
-              worst_median);
-  std::printf("%s},\"worst_median_ms\":%.4f,\"target_ms\":10}\n", json.c_str(), worst_median);
+  std::printf(
+      "worst object: %.2f ms per keyframe (median, integrate + cloud message; target <= 10)\n",
+      worst_median);
+  aurora::bench::PrintJsonLine({{"bench", "fusion"},
+                                {"objects", objects},
+                                {"worst_median_ms", aurora::bench::Round(worst_median, 4)},
+                                {"target_ms", 10}});
   return 0;
 }

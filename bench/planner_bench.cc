@@ -5,21 +5,24 @@
 // measured in the same run, and whether they pick the same NBV on every object.
 // Target (issue 5): median <= 25 ms on one core.
 #include <algorithm>
-#include <cmath>
 #include <chrono>
-#include <ctime>
+#include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <string>
 #include <vector>
 
+#include "bench/bench_json.h"
 #include "common/config/config_loader.h"
 #include "common/config/rig_calibration.h"
+#include "common/geometry/angles.h"
 #include "common/mesh/object_library.h"
 #include "common/mesh/surface_sampling.h"
 #include "common/sim/hand_model.h"
 #include "services/planner/core/nbv_to_action.h"
-#include "services/planner/proto/planner_options.pb.h"
 #include "services/planner/core/ray_gpis.h"
+#include "services/planner/proto/planner_options.pb.h"
+#include "tools/flags.h"
 
 namespace {
 
@@ -34,7 +37,8 @@ double Median(std::vector<double> v) {
 std::vector<Eigen::Vector3f> PartialCloud(const std::string& object, const Eigen::Vector3d& view_O,
                                           int samples) {
   std::vector<Eigen::Vector3f> normals;
-  const auto all = aurora::mesh::SampleSurface(aurora::mesh::MakeObject(object).mesh, samples, 7, &normals);
+  const auto all =
+      aurora::mesh::SampleSurface(aurora::mesh::MakeObject(object).mesh, samples, 7, &normals);
   std::vector<Eigen::Vector3f> seen;
   for (size_t i = 0; i < all.size(); ++i) {
     if (normals[i].cast<double>().dot(view_O) > -0.2) seen.push_back(all[i]);
@@ -75,8 +79,14 @@ Run Plan(const aurora::planner::RayGpis& planner, const std::vector<Eigen::Vecto
 }  // namespace
 
 int main(int argc, char** argv) {
-  // --production-only: skip the dense reference and the agreement (for profiling).
-  const bool production_only = argc > 1 && std::string(argv[1]) == "--production-only";
+  bool production_only = false;
+  CLI::App app{
+      "Ray-GPIS planning step on partial clouds: timings, the dense reference and their "
+      "agreement.",
+      "aurora-bench-planner"};
+  app.add_flag("--production-only", production_only,
+               "skip the dense reference and the agreement (for profiling)");
+  if (const auto code = aurora::tools::ParseFlags(app, argc, argv)) return *code;
   const std::string dir = AURORA_CONFIG_DIR_FOR_BENCH;
   const auto rig = aurora::config::LoadRig(dir + "/rig_calibration.pbtxt");
   const auto options =
@@ -115,19 +125,22 @@ int main(int argc, char** argv) {
     dense_gp.push_back(ref.field.gp_ms);
   }
   const RayField& f = last.field;
-  std::printf("planner: one Ray-GPIS update, N = %zu directions, |P_t| = %zu points (pepper, "
-              "partial), one core\n",
-              f.u.size(), cloud.size());
+  std::printf(
+      "planner: one Ray-GPIS update, N = %zu directions, |P_t| = %zu points (pepper, "
+      "partial), one core\n",
+      f.u.size(), cloud.size());
   std::printf("  hits %d, misses %d (interpolated %d), GP on %d anchors, local_anchors %d\n",
               f.num_hits, f.num_misses, f.num_interpolated, f.num_hits,
               local_options.gp().local_anchors());
   std::printf("  median of %d runs: total %.2f ms wall, %.2f ms thread CPU (target <= 25 ms)\n",
               kRuns, Median(total), Median(cpu));
-  std::printf("    KD-tree + 1-NN spacing %.2f ms, rays + anchors %.2f ms, GP + receptive "
-              "fields %.2f ms, novelty + u* %.2f ms, action mapping %.3f ms\n",
-              Median(index), Median(rays), Median(gp), Median(scoring), Median(mapping));
+  std::printf(
+      "    KD-tree + 1-NN spacing %.2f ms, rays + anchors %.2f ms, GP + receptive "
+      "fields %.2f ms, novelty + u* %.2f ms, action mapping %.3f ms\n",
+      Median(index), Median(rays), Median(gp), Median(scoring), Median(mapping));
   std::printf("  dense reference (median of %d): total %.1f ms, GP %.1f ms: %.1fx slower\n",
-              kDenseRuns, Median(dense_total), Median(dense_gp), Median(dense_total) / Median(total));
+              kDenseRuns, Median(dense_total), Median(dense_gp),
+              Median(dense_total) / Median(total));
   std::printf("  same NBV as dense: %s, same action: %s\n", f.best == ref.field.best ? "yes" : "no",
               last.action == ref.action ? "yes" : "no");
 
@@ -138,33 +151,48 @@ int main(int argc, char** argv) {
     if (production_only) break;
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector3d view_O =
-          Eigen::AngleAxisd(2.1 * k, Eigen::Vector3d(0.3, 1, 0.2).normalized()) * Eigen::Vector3d(1, 0, 0.3).normalized();
+          Eigen::AngleAxisd(2.1 * k, Eigen::Vector3d(0.3, 1, 0.2).normalized()) *
+          Eigen::Vector3d(1, 0, 0.3).normalized();
       const auto c = PartialCloud(name, view_O, 32000);
       const Run a = Plan(local, c, X_WO, rig.X_WC), b = Plan(dense, c, X_WO, rig.X_WC);
       ++steps;
       same_nbv += a.field.best == b.field.best;
       const auto ia = static_cast<size_t>(a.field.best), ib = static_cast<size_t>(b.field.best);
-      tied_nbv += a.field.best != b.field.best && b.field.Score(ia) >= (1 - 1e-6) * b.field.Score(ib);
+      tied_nbv +=
+          a.field.best != b.field.best && b.field.Score(ia) >= (1 - 1e-6) * b.field.Score(ib);
       if (a.field.best != b.field.best) {
-        std::printf("    %s view %d: NBVs %.1f deg apart; dense U eta %.4g at its u*, %.4g at the "
-                    "local u*\n",
-                    name.c_str(), k,
-                    std::acos(std::min(1.0, a.field.u[ia].dot(b.field.u[ib]))) * 180 / 3.14159265358979,
-                    b.field.Score(ib), b.field.Score(ia));
+        std::printf(
+            "    %s view %d: NBVs %.1f deg apart; dense U eta %.4g at its u*, %.4g at the "
+            "local u*\n",
+            name.c_str(), k,
+            aurora::geometry::RadToDeg(std::acos(std::min(1.0, a.field.u[ia].dot(b.field.u[ib])))),
+            b.field.Score(ib), b.field.Score(ia));
       }
       same_action += a.action == b.action;
     }
   }
-  std::printf("  over %d partial views of the six objects: same NBV %d (and %d exact ties in the "
-              "dense score), same action %d\n",
-              steps, same_nbv, tied_nbv, same_action);
   std::printf(
-      "{\"bench\":\"planner\",\"num_directions\":%zu,\"cloud_points\":%zu,\"hits\":%d,"
-      "\"median_ms\":%.3f,\"median_cpu_ms\":%.3f,\"index_ms\":%.3f,\"rays_ms\":%.3f,\"gp_ms\":%.3f,\"scoring_ms\":%.3f,"
-      "\"mapping_ms\":%.4f,\"dense_median_ms\":%.1f,\"dense_ratio\":%.2f,\"target_ms\":25,"
-      "\"agreement_steps\":%d,\"same_nbv\":%d,\"tied_nbv\":%d,\"same_action\":%d}\n",
-      f.u.size(), cloud.size(), f.num_hits, Median(total), Median(cpu), Median(index), Median(rays),
-      Median(gp), Median(scoring), Median(mapping), Median(dense_total),
-      Median(dense_total) / Median(total), steps, same_nbv, tied_nbv, same_action);
+      "  over %d partial views of the six objects: same NBV %d (and %d exact ties in the "
+      "dense score), same action %d\n",
+      steps, same_nbv, tied_nbv, same_action);
+  aurora::bench::PrintJsonLine(
+      {{"bench", "planner"},
+       {"num_directions", f.u.size()},
+       {"cloud_points", cloud.size()},
+       {"hits", f.num_hits},
+       {"median_ms", aurora::bench::Round(Median(total), 3)},
+       {"median_cpu_ms", aurora::bench::Round(Median(cpu), 3)},
+       {"index_ms", aurora::bench::Round(Median(index), 3)},
+       {"rays_ms", aurora::bench::Round(Median(rays), 3)},
+       {"gp_ms", aurora::bench::Round(Median(gp), 3)},
+       {"scoring_ms", aurora::bench::Round(Median(scoring), 3)},
+       {"mapping_ms", aurora::bench::Round(Median(mapping), 4)},
+       {"dense_median_ms", aurora::bench::Round(Median(dense_total), 1)},
+       {"dense_ratio", aurora::bench::Round(Median(dense_total) / Median(total), 2)},
+       {"target_ms", 25},
+       {"agreement_steps", steps},
+       {"same_nbv", same_nbv},
+       {"tied_nbv", tied_nbv},
+       {"same_action", same_action}});
   return 0;
 }

@@ -8,21 +8,22 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <lcm/lcm-cpp.hpp>
 #include <string>
 #include <vector>
 
-#include <lcm/lcm-cpp.hpp>
-
+#include "bench/bench_json.h"
 #include "common/bus/allocator_tuning.h"
 #include "common/bus/bus.h"
 #include "common/bus/channels.h"
-#include "common/clock/clock.h"
 #include "common/bus/event_loop.h"
 #include "common/bus/service_host.h"
+#include "common/clock/clock.h"
 #include "common/config/config_loader.h"
 #include "services/camera/camera_service.h"
 #include "services/hand/hand_service.h"
 #include "services/tracker/tracker_service.h"
+#include "tools/flags.h"
 
 namespace {
 
@@ -35,26 +36,34 @@ double Percentile(std::vector<double> v, double p) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const double seconds = argc > 1 ? std::atof(argv[1]) : 30.0;
+  double seconds = 30.0;
+  CLI::App app{"The real-time rig on memq://: camera frames on schedule, tracked, for SECONDS.",
+               "aurora-bench-realtime"};
+  app.add_option("SECONDS", seconds, "how long to run")
+      ->check(aurora::tools::Positive())
+      ->capture_default_str();
+  if (const auto code = aurora::tools::ParseFlags(app, argc, argv)) return *code;
   aurora::bus::KeepLargeBuffersInHeap();
   const std::string dir = AURORA_CONFIG_DIR_FOR_BENCH;
   lcm::LCM lcm("memq://");
   aurora::bus::EventLoop loop(&lcm);
-  aurora::bus::ServiceHost<aurora::hand::HandService, aurora::config::HandOptions> hand(&lcm, &loop, "hand",
-                                                                        dir + "/hand.pbtxt");
+  aurora::bus::ServiceHost<aurora::hand::HandService, aurora::config::HandOptions> hand(
+      &lcm, &loop, "hand", dir + "/hand.pbtxt");
   aurora::bus::ServiceHost<aurora::tracker::TrackerService, aurora::config::TrackerOptions> tracker(
       &lcm, &loop, "tracker", dir + "/tracker.pbtxt");
   aurora::bus::ServiceHost<aurora::camera::CameraService, aurora::config::CameraOptions> camera(
       &lcm, &loop, "camera", dir + "/camera.pbtxt");
-  const auto options = aurora::config::LoadConfig<aurora::config::CameraOptions>(dir + "/camera.pbtxt");
+  const auto options =
+      aurora::config::LoadConfig<aurora::config::CameraOptions>(dir + "/camera.pbtxt");
   const double period_s = 1.0 / options.frame_rate_hz();
 
   aurora::bus::Bus probe(&lcm, aurora::bus::BusOptions{"probe", 5, 100});
   std::vector<std::pair<int64_t, double>> arrivals;
   int64_t poses = 0;
-  probe.Subscribe<aurora::rgbd_frame_t>(aurora::channels::kRgbd, [&](const aurora::rgbd_frame_t& f) {
-    arrivals.emplace_back(f.seq, aurora::clock::MonotonicSeconds());
-  });
+  probe.Subscribe<aurora::rgbd_frame_t>(
+      aurora::channels::kRgbd, [&](const aurora::rgbd_frame_t& f) {
+        arrivals.emplace_back(f.seq, aurora::clock::MonotonicSeconds());
+      });
   probe.Subscribe<aurora::object_pose_t>(aurora::channels::kObjectPose,
                                          [&](const aurora::object_pose_t&) { ++poses; });
   loop.RunFor(seconds);
@@ -84,19 +93,25 @@ int main(int argc, char** argv) {
   std::printf("  frames expected %lld, received %zu, on time %lld (%.2f %%), poses %lld\n",
               static_cast<long long>(expected), arrivals.size(), static_cast<long long>(on_time),
               share, static_cast<long long>(poses));
-  std::printf("  lateness vs schedule: median %.2f ms, p99 %.2f ms, max %.2f ms (tolerance %.1f ms)\n",
-              Percentile(lateness_ms, 0.5), Percentile(lateness_ms, 0.99),
-              Percentile(lateness_ms, 1.0), 1e3 * period_s / 4);
+  std::printf(
+      "  lateness vs schedule: median %.2f ms, p99 %.2f ms, max %.2f ms (tolerance %.1f ms)\n",
+      Percentile(lateness_ms, 0.5), Percentile(lateness_ms, 0.99), Percentile(lateness_ms, 1.0),
+      1e3 * period_s / 4);
   std::printf("  frame intervals: p1 %.2f ms, median %.2f ms, p99 %.2f ms, max %.2f ms\n",
               Percentile(gaps_ms, 0.01), Percentile(gaps_ms, 0.5), Percentile(gaps_ms, 0.99),
               Percentile(gaps_ms, 1.0));
   std::printf("  camera: last frame took %lld us; source errors %lld\n",
               static_cast<long long>(camera.status.CounterValue("last_frame_us")),
               static_cast<long long>(camera.status.CounterValue("source_errors")));
-  std::printf("{\"bench\":\"realtime\",\"seconds\":%.1f,\"rate_hz\":%.1f,\"expected\":%lld,"
-              "\"received\":%zu,\"on_time\":%lld,\"on_time_pct\":%.3f,\"lateness_p99_ms\":%.3f,"
-              "\"target_pct\":99.5}\n",
-              seconds, 1 / period_s, static_cast<long long>(expected), arrivals.size(),
-              static_cast<long long>(on_time), share, Percentile(lateness_ms, 0.99));
+  aurora::bench::PrintJsonLine(
+      {{"bench", "realtime"},
+       {"seconds", aurora::bench::Round(seconds, 1)},
+       {"rate_hz", aurora::bench::Round(1 / period_s, 1)},
+       {"expected", expected},
+       {"received", arrivals.size()},
+       {"on_time", on_time},
+       {"on_time_pct", aurora::bench::Round(share, 3)},
+       {"lateness_p99_ms", aurora::bench::Round(Percentile(lateness_ms, 0.99), 3)},
+       {"target_pct", 99.5}});
   return 0;
 }

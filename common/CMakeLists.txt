@@ -39,6 +39,7 @@ add_library(aurora_bus STATIC
 )
 target_include_directories(aurora_bus PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(aurora_bus PUBLIC aurora_lcmtypes aurora_base PkgConfig::LCM Threads::Threads)
+target_link_libraries(aurora_bus PRIVATE CLI11::CLI11)  # ParseServiceArgs
 target_compile_definitions(aurora_bus PRIVATE AURORA_SOURCE_CONFIG_DIR="${AURORA_CONFIG_DIR}")
 aurora_warnings(aurora_bus)
 

@@ -1,7 +1,12 @@
 # Evaluation: F-scores (nanoflann KD-trees) and the in-process episode runner.
-add_library(aurora_eval STATIC metrics.cc episode_config.cc episode_record.cc episode_runner.cc report.cc rollouts.cc)
+# The replay comparison and the run orchestration behind aurora-replay and aurora-run.
+add_library(aurora_eval STATIC metrics.cc episode_config.cc episode_record.cc episode_runner.cc
+            report.cc rollouts.cc replay_compare.cc replay_runner.cc run_episode.cc
+            session_launcher.cc)
 target_link_libraries(aurora_eval PUBLIC aurora_mesh aurora_sim Eigen3::Eigen aurora_camera
-                      aurora_hand aurora_tracker aurora_fusion aurora_planner aurora_figures)
+                      aurora_hand aurora_tracker aurora_fusion aurora_planner aurora_figures
+                      nlohmann_json::nlohmann_json)
+target_compile_definitions(aurora_eval PRIVATE AURORA_PROCMAN_DIR="${PROJECT_SOURCE_DIR}/procman")
 aurora_warnings(aurora_eval)
 
 # Report figures: line plots and mesh renders as PNG, drawn in software (no bus, no GPU).

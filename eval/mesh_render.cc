@@ -1,5 +1,4 @@
 #include "eval/mesh_render.h"
-#include "common/image/png.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -7,6 +6,9 @@
 #include <limits>
 #include <stdexcept>
 #include <vector>
+
+#include "common/geometry/angles.h"
+#include "common/image/png.h"
 
 namespace aurora::eval {
 namespace {
@@ -34,7 +36,7 @@ struct Camera {
 };
 
 Camera MakeCamera(const View& v) {
-  const double az = v.azimuth_deg * M_PI / 180, el = v.elevation_deg * M_PI / 180;
+  const double az = geometry::DegToRad(v.azimuth_deg), el = geometry::DegToRad(v.elevation_deg);
   const Eigen::Vector3d to_viewer(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
                                   std::sin(el));
   Camera c;

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -18,18 +19,33 @@ struct ReportInfo {
 
 // The figures of an episode (DESIGN.md §7).
 struct EpisodeScores {
-  std::vector<FScore> pcd, mesh;          // at 2, 5, 10 mm
-  std::vector<double> f5_at_second;       // PCD F@5 of the cloud at each whole second
-  std::vector<double> q95_at_second;      // q95 of U from the latest plan record; NaN if none
+  std::vector<FScore> pcd, mesh;      // at 2, 5, 10 mm
+  std::vector<double> f5_at_second;   // PCD F@5 of the cloud at each whole second
+  std::vector<double> q95_at_second;  // q95 of U from the latest plan record; NaN if none
   double f_auc = 0;
 };
 
 EpisodeScores Score(const EpisodeRecord& r);
 
-// Writes DIR/report.json, DIR/report.md, DIR/fused.ply and DIR/mesh.ply.
+// Writes the figures DIR/f5.png, DIR/q95.png and DIR/mesh.png, the meshes DIR/mesh.ply and
+// DIR/fused.ply, DIR/report.json and DIR/report.md.
 // @throws std::runtime_error naming a file that cannot be written.
 void WriteReport(const std::string& dir, const ReportInfo& info, const EpisodeRecord& r,
                  const EpisodeScores& s);
+
+// The parts of WriteReport.
+// DIR/f5.png (PCD F@5 over rig time, replanning instants dashed), DIR/q95.png (q95 of U), and
+// DIR/mesh.png (the mesh beside the ground truth).
+void WriteReportFigures(const std::string& dir, const ReportInfo& info, const EpisodeRecord& r,
+                        const EpisodeScores& s);
+// DIR/mesh.ply (the final mesh) and DIR/fused.ply (the final fused cloud, vertices only).
+void WriteReportPly(const std::string& dir, const EpisodeRecord& r);
+// What report.json holds: F-scores to 4 decimals, other figures to 6 significant digits,
+// null for an undefined one (NaN).
+nlohmann::ordered_json ReportJson(const ReportInfo& info, const EpisodeRecord& r,
+                                  const EpisodeScores& s);
+// What report.md holds.
+std::string ReportMarkdown(const ReportInfo& info, const EpisodeRecord& r, const EpisodeScores& s);
 
 // "-x", "-y", "+z" or "stop" for a hand_command_t AXIS_* value.
 const char* ActionName(int8_t axis);

@@ -1,33 +1,29 @@
+# Every tool parses its flags with CLI11 (tools/flags.h); the logic lives in libraries.
 add_executable(aurora-log-summary log_summary.cc)
-target_link_libraries(aurora-log-summary PRIVATE aurora_common)
+target_link_libraries(aurora-log-summary PRIVATE aurora_common CLI11::CLI11)
 aurora_warnings(aurora-log-summary)
 install(TARGETS aurora-log-summary RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(aurora-render-views render_views.cc)
-target_link_libraries(aurora-render-views PRIVATE aurora_camera)
+target_link_libraries(aurora-render-views PRIVATE aurora_camera CLI11::CLI11)
 target_compile_definitions(aurora-render-views PRIVATE AURORA_CONFIG_DIR_FOR_TOOLS="${AURORA_CONFIG_DIR}")
 aurora_warnings(aurora-render-views)
 
 add_executable(aurora-teleop teleop.cc)
-target_link_libraries(aurora-teleop PRIVATE aurora_common)
+target_link_libraries(aurora-teleop PRIVATE aurora_common CLI11::CLI11)
 aurora_warnings(aurora-teleop)
 install(TARGETS aurora-teleop RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-add_library(aurora_session_launcher STATIC session_launcher.cc)
-target_include_directories(aurora_session_launcher PUBLIC ${PROJECT_SOURCE_DIR})
-target_compile_definitions(aurora_session_launcher PRIVATE AURORA_PROCMAN_DIR="${PROJECT_SOURCE_DIR}/procman")
-aurora_warnings(aurora_session_launcher)
-
 foreach(tool run replay)
   add_executable(aurora-${tool} ${tool}.cc)
-  target_link_libraries(aurora-${tool} PRIVATE aurora_eval aurora_session_launcher)
+  target_link_libraries(aurora-${tool} PRIVATE aurora_eval CLI11::CLI11)
   target_compile_definitions(aurora-${tool} PRIVATE
     AURORA_CONFIG_DIR_FOR_TOOLS="${AURORA_CONFIG_DIR}")
   aurora_warnings(aurora-${tool})
 endforeach()
 
 add_executable(aurora-render-report-figures render_report_figures.cc)
-target_link_libraries(aurora-render-report-figures PRIVATE aurora_figures)
+target_link_libraries(aurora-render-report-figures PRIVATE aurora_figures CLI11::CLI11)
 aurora_warnings(aurora-render-report-figures)
 
 # Batch experiments (Python driver over aurora-run), next to the binaries it runs.

@@ -20,19 +20,11 @@
 #include "common/mesh/object_library.h"
 #include "eval/mesh_render.h"
 #include "eval/plot.h"
+#include "tools/flags.h"
 
 namespace {
 
 using aurora::eval::Series;
-
-int Usage(const char* why) {
-  std::fprintf(stderr,
-               "aurora-render-report-figures: %s\nusage: aurora-render-report-figures --out DIR "
-               "[--mesh FILE --object NAME|PATH [--object-size-m S]] [--views 3] [--size-px 320] "
-               "[--csv FILE [--vlines T1,T2,...] [--y-range MIN,MAX]]\n",
-               why);
-  return 2;
-}
 
 std::vector<std::string> SplitCommas(const std::string& line) {
   std::vector<std::string> cells;
@@ -47,12 +39,6 @@ double Number(const std::string& cell) {
   if (cell.empty() || cell == "nan" || cell == "null")
     return std::numeric_limits<double>::quiet_NaN();
   return std::stod(cell);
-}
-
-std::vector<double> Numbers(const std::string& list) {
-  std::vector<double> out;
-  for (const std::string& c : SplitCommas(list)) out.push_back(std::stod(c));
-  return out;
 }
 
 // @throws std::runtime_error naming the file.
@@ -101,43 +87,36 @@ int main(int argc, char** argv) {
   double object_size_m = 0;
   int views = 3, size_px = 320;
   aurora::eval::PlotSpec spec;
-  try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "--out")
-        out = value();
-      else if (a == "--mesh")
-        mesh_path = value();
-      else if (a == "--object")
-        object = value();
-      else if (a == "--object-size-m")
-        object_size_m = std::stod(value());
-      else if (a == "--views")
-        views = std::stoi(value());
-      else if (a == "--size-px")
-        size_px = std::stoi(value());
-      else if (a == "--csv")
-        csv = value();
-      else if (a == "--vlines")
-        spec.vlines = Numbers(value());
-      else if (a == "--y-range") {
-        const std::vector<double> r = Numbers(value());
-        if (r.size() != 2) throw std::invalid_argument("--y-range takes MIN,MAX");
-        spec.y_range = aurora::eval::AxisRange{r[0], r[1]};
-      } else {
-        throw std::invalid_argument("unknown argument '" + a + "'");
-      }
-    }
-  } catch (const std::exception& e) {
-    return Usage(e.what());
+  std::vector<double> y_range;
+  CLI::App app{
+      "The report's figures from files, to look at them or time them without running an "
+      "episode.",
+      "aurora-render-report-figures"};
+  app.add_option("--out", out, "where the PNGs go")->required();
+  app.add_option("--mesh", mesh_path, "DIR/mesh.png: this mesh beside the object's truth");
+  app.add_option("--object", object, "the object (a built-in name or a mesh file), with --mesh");
+  app.add_option("--object-size-m", object_size_m, "largest side of the object (0: its own)")
+      ->check(aurora::tools::NonNegative());
+  app.add_option("--views", views, "views of the mesh")
+      ->check(aurora::tools::Positive())
+      ->capture_default_str();
+  app.add_option("--size-px", size_px, "each view's size")
+      ->check(aurora::tools::Positive())
+      ->capture_default_str();
+  app.add_option("--csv", csv, "DIR/<name>.png: columns 2.. over column 1");
+  app.add_option("--vlines", spec.vlines, "T1,T2,...: vertical lines at these x")->delimiter(',');
+  app.add_option("--y-range", y_range, "MIN,MAX")->delimiter(',');
+  if (const auto code = aurora::tools::ParseFlags(app, argc, argv)) return *code;
+  if (!y_range.empty()) {
+    if (y_range.size() != 2) return aurora::tools::UsageError(app, "--y-range takes MIN,MAX");
+    spec.y_range = aurora::eval::AxisRange{y_range[0], y_range[1]};
   }
-  if (out.empty()) return Usage("--out DIR is required");
-  if (mesh_path.empty() == !object.empty()) return Usage("--mesh and --object go together");
-  if (mesh_path.empty() && csv.empty()) return Usage("nothing to draw: give --mesh or --csv");
+  if (mesh_path.empty() == !object.empty()) {
+    return aurora::tools::UsageError(app, "--mesh and --object go together");
+  }
+  if (mesh_path.empty() && csv.empty()) {
+    return aurora::tools::UsageError(app, "nothing to draw: give --mesh or --csv");
+  }
   try {
     if (!mesh_path.empty()) {
       const aurora::mesh::TriangleMesh truth = aurora::mesh::MakeObject(object, object_size_m).mesh;

@@ -1,4 +1,4 @@
-// aurora-render-views OUT_DIR [--size 320x288-crop]: renders each built-in object held by
+// aurora-render-views OUT_DIR [--full]: renders each built-in object held by
 // the simulated hand, through the shipped rig calibration, and writes
 // OUT_DIR/<object>_color.png, _depth.png (colour-mapped, invalid = black) and _mask.png.
 // The images in docs/ come from this tool.
@@ -9,13 +9,14 @@
 #include <cstdio>
 #include <string>
 
-#include "common/sim/sim_scene.h"
 #include "common/bus/allocator_tuning.h"
 #include "common/config/rig_calibration.h"
 #include "common/image/png.h"
 #include "common/mesh/object_library.h"
 #include "common/sim/hand_model.h"
+#include "common/sim/sim_scene.h"
 #include "services/camera/core/sim_renderer.h"
+#include "tools/flags.h"
 
 namespace {
 
@@ -55,13 +56,14 @@ aurora::camera::PixelRect Crop(const aurora::camera::SimFrame& f, int w, int h) 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: aurora-render-views OUT_DIR [--full]\n");
-    return 2;
-  }
+  std::string out;
+  bool full = false;
+  CLI::App app{"Renders each built-in object held by the simulated hand: colour, depth and mask.",
+               "aurora-render-views"};
+  app.add_option("OUT_DIR", out, "where the PNGs go")->required();
+  app.add_flag("--full", full, "the whole image (default: a crop around the object)");
+  if (const auto code = aurora::tools::ParseFlags(app, argc, argv)) return *code;
   aurora::bus::KeepLargeBuffersInHeap();
-  const std::string out = argv[1];
-  const bool full = argc > 2 && std::string(argv[2]) == "--full";
   mkdir(out.c_str(), 0755);
   const aurora::config::Rig rig =
       aurora::config::LoadRig(std::string(AURORA_CONFIG_DIR_FOR_TOOLS) + "/rig_calibration.pbtxt");

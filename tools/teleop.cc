@@ -6,20 +6,20 @@
 //   aurora-teleop [--lcm-url URL] [--schedule z,x,y,z,x] [--segment-s 6] [--repeat]
 #include <cstdio>
 #include <cstdlib>
+#include <lcm/lcm-cpp.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <lcm/lcm-cpp.hpp>
 
 #include "aurora/hand_command_t.hpp"
 #include "aurora/hand_state_t.hpp"
 #include "common/bus/bus.h"
 #include "common/bus/channels.h"
-#include "common/clock/clock.h"
 #include "common/bus/event_loop.h"
 #include "common/bus/lcm_url.h"
 #include "common/bus/status_reporter.h"
+#include "common/clock/clock.h"
+#include "tools/flags.h"
 
 namespace {
 
@@ -30,13 +30,6 @@ int8_t ParseAxis(const std::string& s) {
   throw std::invalid_argument("unknown axis '" + s + "' (allowed: -x, -y, +z, or x, y, z)");
 }
 
-int Usage() {
-  std::fprintf(stderr,
-               "usage: aurora-teleop [--lcm-url URL] [--schedule z,x,y,z,x] [--segment-s 6] "
-               "[--repeat]\n");
-  return 2;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -44,34 +37,24 @@ int main(int argc, char** argv) {
   double segment_s = 6.0;
   bool repeat = false;
   std::vector<int8_t> schedule;
+  CLI::App app{
+      "Drives the hand through a fixed schedule of rotations, one segment after the other.",
+      "aurora-teleop"};
+  app.add_option("--lcm-url", url_flag,
+                 "LCM bus (default: $AURORA_LCM_URL, $LCM_DEFAULT_URL, ...)");
+  app.add_option("--schedule", schedule_text, "axes, comma-separated (-x, -y, +z, or x, y, z)")
+      ->capture_default_str();
+  app.add_option("--segment-s", segment_s, "each segment's duration")
+      ->check(aurora::tools::Positive())
+      ->capture_default_str();
+  app.add_flag("--repeat", repeat, "start the schedule over when it ends");
+  if (const auto code = aurora::tools::ParseFlags(app, argc, argv)) return *code;
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "--lcm-url") {
-        url_flag = value();
-      } else if (a == "--schedule") {
-        schedule_text = value();
-      } else if (a == "--segment-s") {
-        segment_s = std::stod(value());
-      } else if (a == "--repeat") {
-        repeat = true;
-      } else if (a == "--help" || a == "-h") {
-        return Usage() - 2;
-      } else {
-        throw std::invalid_argument("unknown argument '" + a + "'");
-      }
-    }
     std::stringstream in(schedule_text);
     for (std::string item; std::getline(in, item, ',');) schedule.push_back(ParseAxis(item));
     if (schedule.empty()) throw std::invalid_argument("empty schedule");
-    if (!(segment_s > 0)) throw std::invalid_argument("--segment-s must be > 0");
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "aurora-teleop: %s\n", e.what());
-    return Usage();
+    return aurora::tools::UsageError(app, std::string("--schedule: ") + e.what());
   }
   const std::string url = aurora::bus::ChooseLcmUrl(url_flag);
   lcm::LCM lcm(url);
@@ -98,27 +81,32 @@ int main(int argc, char** argv) {
     bus.Publish(aurora::channels::kHandCommand, c);
     return c.seq;
   };
-  bus.Subscribe<aurora::hand_state_t>(aurora::channels::kHandState, [&](const aurora::hand_state_t& s) {
-    if (s.mode == aurora::hand_state_t::MODE_STOPPED) {  // latched: re-arm once, then go on
-      if (pending_seq != -2) {
-        std::printf("aurora-teleop: the hand stopped (%s); re-arming\n", s.fault_reason.c_str());
-        send(aurora::hand_command_t::AXIS_STOP, s.utime);
-        pending_seq = -2;
-      }
-      return;
-    }
-    if (s.mode == aurora::hand_state_t::MODE_ESTOP || s.mode == aurora::hand_state_t::MODE_FAULT) return;
-    const bool idle_for_us = pending_seq < 0 || (s.command_seq == pending_seq && s.segment_done);
-    if (!idle_for_us || s.mode == aurora::hand_state_t::MODE_ROTATING) return;
-    if (next >= schedule.size()) {
-      if (!repeat) return;
-      next = 0;
-    }
-    pending_seq = send(schedule[next++], s.utime);
-    ++segments;
-    std::printf("aurora-teleop: segment %lld\n", static_cast<long long>(segments));
-    std::fflush(stdout);
-  });
+  bus.Subscribe<aurora::hand_state_t>(
+      aurora::channels::kHandState, [&](const aurora::hand_state_t& s) {
+        if (s.mode == aurora::hand_state_t::MODE_STOPPED) {  // latched: re-arm once, then go on
+          if (pending_seq != -2) {
+            std::printf("aurora-teleop: the hand stopped (%s); re-arming\n",
+                        s.fault_reason.c_str());
+            send(aurora::hand_command_t::AXIS_STOP, s.utime);
+            pending_seq = -2;
+          }
+          return;
+        }
+        if (s.mode == aurora::hand_state_t::MODE_ESTOP ||
+            s.mode == aurora::hand_state_t::MODE_FAULT)
+          return;
+        const bool idle_for_us =
+            pending_seq < 0 || (s.command_seq == pending_seq && s.segment_done);
+        if (!idle_for_us || s.mode == aurora::hand_state_t::MODE_ROTATING) return;
+        if (next >= schedule.size()) {
+          if (!repeat) return;
+          next = 0;
+        }
+        pending_seq = send(schedule[next++], s.utime);
+        ++segments;
+        std::printf("aurora-teleop: segment %lld\n", static_cast<long long>(segments));
+        std::fflush(stdout);
+      });
   loop.StopOnSignals();
   loop.Run();
   status.SetStopping();

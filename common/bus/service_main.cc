@@ -1,5 +1,6 @@
 #include "common/bus/service_main.h"
 
+#include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -15,30 +16,15 @@ ServiceArgs ParseServiceArgs(int argc, char** argv, const ServiceMainSpec& spec)
   ServiceArgs args;
   args.config_path = DefaultConfigDir() + "/" + spec.default_config;
   std::string url_flag;
-  for (int i = 1; i < argc; ++i) {
-    std::string arg = argv[i];
-    std::string value;
-    bool has_value = false;
-    const std::string::size_type eq = arg.find('=');
-    if (arg.rfind("--", 0) == 0 && eq != std::string::npos) {
-      value = arg.substr(eq + 1);
-      arg = arg.substr(0, eq);
-      has_value = true;
-    }
-    auto take_value = [&]() {
-      if (has_value) return value;
-      if (i + 1 >= argc) throw std::invalid_argument(arg + " needs a value");
-      return std::string(argv[++i]);
-    };
-    if (arg == "--help" || arg == "-h") {
-      args.help = true;
-    } else if (arg == "--config") {
-      args.config_path = take_value();
-    } else if (arg == "--lcm-url") {
-      url_flag = take_value();
-    } else {
-      throw std::invalid_argument("unknown argument '" + std::string(argv[i]) + "'");
-    }
+  CLI::App app{spec.summary, std::string("aurora-") + spec.name};
+  app.set_help_flag();  // --help is ours: PrintServiceUsage
+  app.add_flag("-h,--help", args.help);
+  app.add_option("--config", args.config_path);
+  app.add_option("--lcm-url", url_flag);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    throw std::invalid_argument(e.what());
   }
   args.lcm_url = ChooseLcmUrl(url_flag);
   return args;

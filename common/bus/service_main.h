@@ -29,7 +29,8 @@ struct ServiceArgs {
   bool help = false;
 };
 
-// Parses --help, --config FILE, --lcm-url URL (also --flag=value). @throws std::invalid_argument
+// Parses --help, --config FILE, --lcm-url URL (also --flag=value) with CLI11.
+// @throws std::invalid_argument naming the flag that is wrong
 ServiceArgs ParseServiceArgs(int argc, char** argv, const ServiceMainSpec& spec);
 void PrintServiceUsage(const ServiceMainSpec& spec);
 // The folder of the shipped configs: $AURORA_CONFIG_DIR, else the source tree's config/.

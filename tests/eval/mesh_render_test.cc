@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "common/geometry/angles.h"
 #include "common/image/png.h"
 #include "common/mesh/object_library.h"
 
@@ -61,9 +62,9 @@ mesh::TriangleMesh Sphere(float r, int stacks, int slices) {
   mesh::TriangleMesh m;
   m.vertices.emplace_back(0.f, 0.f, r);
   for (int i = 1; i < stacks; ++i) {
-    const double theta = M_PI * i / stacks;
+    const double theta = geometry::kPi * i / stacks;
     for (int j = 0; j < slices; ++j) {
-      const double phi = 2 * M_PI * j / slices;
+      const double phi = 2 * geometry::kPi * j / slices;
       m.vertices.emplace_back(static_cast<float>(r * std::sin(theta) * std::cos(phi)),
                               static_cast<float>(r * std::sin(theta) * std::sin(phi)),
                               static_cast<float>(r * std::cos(theta)));
@@ -105,7 +106,7 @@ TEST_F(MeshRenderTest, ACubeCoversItsProjectedSizeAtTheTileCentreInBothRows) {
   WriteMeshComparisonPng(path, cube_, cube_, 4, size);
   const image::Rgb8 img = image::ReadPngRgb(path);
   // Every view is turned 30 degrees about z: a box of side a is a (cos 30 + sin 30) wide.
-  const double turned = std::cos(M_PI / 6) + std::sin(M_PI / 6);
+  const double turned = std::cos(geometry::kPi / 6) + std::sin(geometry::kPi / 6);
   const double side_px = TileSilhouette(img, 1, 0, size).width() / turned;
   int widest = 0;
   for (int view = 0; view < 4; ++view) {
@@ -143,8 +144,9 @@ TEST_F(MeshRenderTest, TheTruthSetsScaleAndCentreForBoth) {
   const Silhouette truth = TileSilhouette(img, 1, 0, size);
   EXPECT_NEAR(rec.width(), truth.width() / 2.0, 3);
   // Front view, turned 30 degrees: +x is cos 30 to the right on screen.
-  const double px_per_m = truth.width() / ((std::cos(M_PI / 6) + std::sin(M_PI / 6)) * 0.05);
-  EXPECT_NEAR(rec.cx() - truth.cx(), 0.015 * std::cos(M_PI / 6) * px_per_m, 3);
+  const double px_per_m =
+      truth.width() / ((std::cos(geometry::kPi / 6) + std::sin(geometry::kPi / 6)) * 0.05);
+  EXPECT_NEAR(rec.cx() - truth.cx(), 0.015 * std::cos(geometry::kPi / 6) * px_per_m, 3);
 }
 
 TEST_F(MeshRenderTest, AnEmptyReconstructionLeavesTheTopRowBlankAndStillDrawsTheTruth) {
@@ -180,7 +182,7 @@ TEST_F(MeshRenderTest, ATwentyThousandTriangleSphereIsADiscOfTheRightArea) {
       EXPECT_GT(s.width(), 0.5 * 320);
       EXPECT_LE(s.width(), kMeshFill * 320 + 2);
       const double r_px = s.width() / 2.0;
-      EXPECT_NEAR(s.count, M_PI * r_px * r_px, 0.03 * M_PI * r_px * r_px);
+      EXPECT_NEAR(s.count, geometry::kPi * r_px * r_px, 0.03 * geometry::kPi * r_px * r_px);
       EXPECT_NEAR(s.cx(), 319 / 2.0, 1.5);
       EXPECT_NEAR(s.cy(), 319 / 2.0, 1.5);
     }

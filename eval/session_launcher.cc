@@ -1,4 +1,4 @@
-#include "tools/session_launcher.h"
+#include "eval/session_launcher.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <vector>
 
-namespace aurora::tools {
+namespace aurora::eval {
 
 SessionLauncher::SessionLauncher(const std::string& script, const std::string& out_dir,
                                  const std::string& config_dir, const std::string& lcm_url) {
@@ -82,7 +82,8 @@ std::string ExecutableDir() {
 }
 
 std::string PrivateLcmUrl() {
-  return "udpm://239.255.76.67:" + std::to_string(20000 + getpid() % 20000) + "?ttl=0&recv_buf_size=8388608";
+  return "udpm://239.255.76.67:" + std::to_string(20000 + getpid() % 20000) +
+         "?ttl=0&recv_buf_size=8388608";
 }
 
-}  // namespace aurora::tools
+}  // namespace aurora::eval

@@ -4,7 +4,7 @@
 
 #include <string>
 
-namespace aurora::tools {
+namespace aurora::eval {
 
 // A session of procman/sim.pmd started through procman/aurora-launch, with this
 // executable's folder as AURORA_BIN. Its run folder `out_dir`/run (must not exist) holds the
@@ -14,8 +14,8 @@ class SessionLauncher {
  public:
   // Starts `script` with the configs in `config_dir` on `lcm_url`.
   // @throws std::runtime_error when it cannot be started.
-  SessionLauncher(const std::string& script, const std::string& out_dir, const std::string& config_dir,
-                  const std::string& lcm_url);
+  SessionLauncher(const std::string& script, const std::string& out_dir,
+                  const std::string& config_dir, const std::string& lcm_url);
   ~SessionLauncher();  // stops the session if still running
 
   // False once the launcher has exited (then exit_status() is its status).
@@ -37,4 +37,4 @@ bool PathExists(const std::string& path);
 // A multicast URL of its own for one run, on loopback (ttl=0), port from the pid.
 std::string PrivateLcmUrl();
 
-}  // namespace aurora::tools
+}  // namespace aurora::eval
