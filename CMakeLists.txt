@@ -40,6 +40,8 @@ find_package(assimp REQUIRED)
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+find_package(CLI11 CONFIG REQUIRED)          # every binary's flags
+find_package(nlohmann_json 3 REQUIRED)       # report.json, replay.json, the benches' JSON line
 if(NOT AURORA_FUZZ_ONLY)
   find_package(embree 3 REQUIRED)
   find_package(PCL 1.10 REQUIRED COMPONENTS common kdtree filters)
