@@ -9,12 +9,14 @@
 #include <map>
 #include <utility>
 
+#include "common/geometry/angles.h"
 #include "common/mesh/mesh_io.h"
 
 namespace aurora::mesh {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using geometry::kPi;
+using geometry::kTwoPi;
 
 // ---------------------------------------------------------------------------------------
 // Builders. Each returns one closed, manifold surface with outward (counter-clockwise)
@@ -233,7 +235,7 @@ TriangleMesh MakeCylinder() {  // 4 cm diameter × 6 cm, axis z
   }
   return PolarGrid(static_cast<int>(profile.size()), segments, {0, 0, height / 2},
                    {0, 0, -height / 2}, [&](int r, int j) -> Eigen::Vector3d {
-                     const double phi = 2 * kPi * j / segments;
+                     const double phi = kTwoPi * j / segments;
                      return Eigen::Vector3d(profile[r][0] * std::cos(phi),
                                             profile[r][0] * std::sin(phi), profile[r][1]);
                    });
@@ -266,7 +268,7 @@ TriangleMesh MakePepper() {  // ~6.5 cm
   TriangleMesh mesh =
       PolarGrid(static_cast<int>(thetas.size()), segments, {0, 0, scale * PepperRadius(0, 0)},
                 {0, 0, -scale * PepperRadius(kPi, 0)}, [&](int r, int j) -> Eigen::Vector3d {
-                  const double theta = thetas[r], phi = 2 * kPi * j / segments;
+                  const double theta = thetas[r], phi = kTwoPi * j / segments;
                   const Eigen::Vector3d u(std::sin(theta) * std::cos(phi),
                                           std::sin(theta) * std::sin(phi), std::cos(theta));
                   return scale * PepperRadius(theta, phi) * u;

@@ -4,11 +4,13 @@
 #include <cmath>
 #include <limits>
 
+#include "common/geometry/angles.h"
+
 namespace aurora::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+using geometry::DegToRad;
+using geometry::kPi;
 
 // The hand at scale 1 (LEAP-like proportions). Everything scales with HandScale().
 constexpr double kPalmHalfSide_m = 0.045;        // 9 x 9 cm palm
@@ -31,12 +33,12 @@ constexpr double kGripRadiusFraction = 0.8;
 constexpr double kContactAlongDistal = 0.65;
 constexpr double kTipStart = 0.6;
 // The contact's preferred elevation above the object's equator (over the upper edges).
-constexpr double kPreferredElevation_rad = 45 * kDeg;
+constexpr double kPreferredElevation_rad = DegToRad(45);
 
 // Gait amplitudes (finger gaiting during a rotation).
-constexpr double kGaitAbduction_rad = 12 * kDeg;
-constexpr double kGaitFlexion_rad = 10 * kDeg;
-constexpr double kGaitLift_rad = 20 * kDeg;
+constexpr double kGaitAbduction_rad = DegToRad(12);
+constexpr double kGaitFlexion_rad = DegToRad(10);
+constexpr double kGaitLift_rad = DegToRad(20);
 
 // The hand has LEAP-like dimensions for objects of 3-5 cm bounding radius; it is scaled for
 // objects outside that range so that the fingers still reach around them.
@@ -140,7 +142,7 @@ void HandModel::PlaceFinger(Finger* finger) {
 
   double best_cost = std::numeric_limits<double>::infinity();
   for (int deg = 5; deg <= 85; ++deg) {
-    const double beta = deg * kDeg;
+    const double beta = DegToRad(deg);
     const Eigen::Vector2d normal(-std::cos(beta), std::sin(beta));  // centre -> contact
     const Eigen::Vector2d tangent(std::sin(beta), std::cos(beta));  // over the top, inwards
     const Eigen::Vector2d contact = c + line_r * normal;

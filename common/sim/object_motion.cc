@@ -5,11 +5,13 @@
 #include <limits>
 #include <stdexcept>
 
+#include "common/geometry/angles.h"
+
 namespace aurora::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+using geometry::DegToRad;
+using geometry::kTwoPi;
 // Segment ends within this of its duration count as reached (sums of dt round off).
 constexpr double kTimeEpsilon_s = 1e-9;
 
@@ -27,12 +29,12 @@ double ObjectMotion::Uniform() {
 double ObjectMotion::Normal() {
   const double u1 = 1.0 - Uniform();  // (0, 1]
   const double u2 = Uniform();
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(kTwoPi * u2);
 }
 
 Eigen::Vector3d ObjectMotion::RandomUnitVector() {
   const double z = 2.0 * Uniform() - 1.0;
-  const double phi = 2.0 * kPi * Uniform();
+  const double phi = kTwoPi * Uniform();
   const double rho = std::sqrt(std::max(0.0, 1.0 - z * z));
   return Eigen::Vector3d(rho * std::cos(phi), rho * std::sin(phi), z);
 }
@@ -58,15 +60,15 @@ void ObjectMotion::StartSegment(Axis axis, double duration_s) {
   const Eigen::Vector3d a = AxisDirection_W(axis);
   const Eigen::Vector3d u = a.unitOrthogonal();
   const Eigen::Vector3d v = a.cross(u);
-  const double sigma = options_.axis_wobble_deg * kDeg / std::sqrt(2.0);
+  const double sigma = DegToRad(options_.axis_wobble_deg) / std::sqrt(2.0);
   const double tilt_u = Normal();  // separate statements: a fixed order of draws
   const double tilt_v = Normal();
   const Eigen::Vector3d tilt = sigma * (tilt_u * u + tilt_v * v);
   axis_W_ = a;
   if (tilt.norm() > 0) axis_W_ = Eigen::AngleAxisd(tilt.norm(), a.cross(tilt).normalized()) * a;
 
-  rate_rad_s_ =
-      std::max(0.0, options_.rotation_rate_deg_s * kDeg * (1.0 + options_.rate_jitter * Normal()));
+  rate_rad_s_ = std::max(
+      0.0, DegToRad(options_.rotation_rate_deg_s) * (1.0 + options_.rate_jitter * Normal()));
   next_slip_in_s_ = DrawSlipWait_s();
 }
 
@@ -84,7 +86,7 @@ double ObjectMotion::segment_progress() const {
 void ObjectMotion::Slip() {
   ++slip_count_;
   if (options_.slip_rotation_deg > 0) {
-    const double angle = (0.5 + Uniform()) * options_.slip_rotation_deg * kDeg;
+    const double angle = DegToRad((0.5 + Uniform()) * options_.slip_rotation_deg);
     const Eigen::Vector3d k = RandomUnitVector();
     X_WO_.linear() = Eigen::AngleAxisd(angle, k).matrix() * X_WO_.linear();
   }

@@ -4,13 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include "common/geometry/angles.h"
 #include "common/mesh/object_library.h"
 #include "common/mesh/surface_sampling.h"
 
 namespace aurora::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using geometry::kPi;
 
 double BoundingRadius(const mesh::ObjectModel& object) {
   double r = 0;

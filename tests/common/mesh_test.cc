@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "services/fusion/core/hole_filling.h"
+#include "common/geometry/angles.h"
 #include "common/mesh/mesh_io.h"
 #include "common/mesh/object_library.h"
 #include "services/camera/core/solid_texture.h"
@@ -98,7 +99,7 @@ class MeshFileTest : public ::testing::Test {
 };
 
 // A unit tetrahedron (0, x, y, z) as outward triangles; area 1.5 + sqrt(3)/2, volume 1/6.
-constexpr double kPi = 3.14159265358979323846;
+using geometry::kPi;
 
 const double kTetrahedronArea = 1.5 + std::sqrt(3.0) / 2;
 

@@ -6,11 +6,14 @@
 
 #include <gtest/gtest.h>
 
+#include "common/geometry/angles.h"
+
 namespace aurora::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+using geometry::DegToRad;
+using geometry::kPi;
+using geometry::RadToDeg;
 
 Eigen::Isometry3d Start() {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
@@ -50,7 +53,7 @@ TEST(ObjectMotionTest, RotatesAboutEachAxisByTheRightHandRuleAboutTheCentre) {
     EXPECT_NEAR((dut.X_WO().translation() - Start().translation()).norm(), 0.0, 1e-15);
     // Exactly 3 degrees about the commanded axis.
     const Eigen::AngleAxisd r = Applied(Start(), dut.X_WO());
-    EXPECT_NEAR(r.angle(), 3 * kDeg, 1e-12);
+    EXPECT_NEAR(r.angle(), DegToRad(3), 1e-12);
     EXPECT_NEAR(r.axis().dot(AxisDirection_W(c.axis)), 1.0, 1e-12);
   }
 }
@@ -116,7 +119,7 @@ Measured RunSegments(const ObjectMotionOptions& o, int segments, double duration
       const double extra =
           Eigen::AngleAxisd(X.linear() * prev.linear().transpose() * R_step.transpose()).angle();
       const double jump = (X.translation() - prev.translation()).norm();
-      if (extra > 0.2 * o.slip_rotation_deg * kDeg + 1e-9 ||
+      if (extra > DegToRad(0.2 * o.slip_rotation_deg) + 1e-9 ||
           (o.slip_translation_mm > 0 && jump > 0.2 * o.slip_translation_mm * 1e-3)) {
         ++m.slips_detected;
         m.slip_angle_rad.push_back(extra);
@@ -156,12 +159,12 @@ TEST(ObjectMotionTest, AxisWobbleMatchesTheConfiguredRms) {
   o.axis_wobble_deg = 4;
   o.seed = 11;
   const Measured m = RunSegments(o, 800, 1.0, 0.05);
-  const double rms_deg = Rms(m.tilt_rad) / kDeg;
+  const double rms_deg = RadToDeg(Rms(m.tilt_rad));
   std::printf("axis wobble: configured RMS %.2f deg, measured %.3f deg over 800 segments\n",
               o.axis_wobble_deg, rms_deg);
   // Sampling error of the RMS: ~ 1/(2 sqrt N) relative = 1.8 %.
   EXPECT_NEAR(rms_deg, o.axis_wobble_deg, 0.08 * o.axis_wobble_deg);
-  for (double r : m.rate_rad_s) EXPECT_NEAR(r, 30 * kDeg, 1e-9);  // no jitter configured
+  for (double r : m.rate_rad_s) EXPECT_NEAR(r, DegToRad(30), 1e-9);  // no jitter configured
 }
 
 TEST(ObjectMotionTest, RateJitterMatchesTheConfiguredRelativeStdDev) {
@@ -169,8 +172,8 @@ TEST(ObjectMotionTest, RateJitterMatchesTheConfiguredRelativeStdDev) {
   o.rate_jitter = 0.15;
   o.seed = 12;
   const Measured m = RunSegments(o, 800, 1.0, 0.05);
-  const double mean = Mean(m.rate_rad_s) / (30 * kDeg);
-  const double rel_std = StdDev(m.rate_rad_s) / (30 * kDeg);
+  const double mean = Mean(m.rate_rad_s) / DegToRad(30);
+  const double rel_std = StdDev(m.rate_rad_s) / DegToRad(30);
   std::printf("rate jitter: configured %.3f, measured %.4f (mean rate %.4f x nominal)\n",
               o.rate_jitter, rel_std, mean);
   // Sampling error of a std-dev: 1/sqrt(2N) = 2.5 %; of the mean: 0.15/sqrt(N) = 0.5 %.
@@ -201,7 +204,7 @@ TEST(ObjectMotionTest, DriftIsARandomWalkOfTheConfiguredSize) {
   EXPECT_NEAR(measured_mm, expected_mm, 0.08 * expected_mm);
   EXPECT_NEAR(Mean(per_axis_mm), 0.0, 4 * expected_mm / std::sqrt(1500.0));
   // The rotation itself is untouched by drift.
-  for (double r : m.rate_rad_s) EXPECT_NEAR(r, 30 * kDeg, 1e-9);
+  for (double r : m.rate_rad_s) EXPECT_NEAR(r, DegToRad(30), 1e-9);
 }
 
 TEST(ObjectMotionTest, SlipEventsComeAtTheConfiguredRateAndSize) {
@@ -218,12 +221,12 @@ TEST(ObjectMotionTest, SlipEventsComeAtTheConfiguredRateAndSize) {
       "%.0f +- %.0f); mean angle %.3f deg (configured %.1f), mean jump %.3f mm "
       "(configured %.1f)\n",
       o.slip_rate_hz, rate_hz, m.slips_detected, m.rotating_s, expected, std::sqrt(expected),
-      Mean(m.slip_angle_rad) / kDeg, o.slip_rotation_deg, Mean(m.slip_jump_m) * 1e3,
+      RadToDeg(Mean(m.slip_angle_rad)), o.slip_rotation_deg, Mean(m.slip_jump_m) * 1e3,
       o.slip_translation_mm);
   // Poisson: 2000 expected events, std-dev 45 (2.2 %); allow 4 sigma.
   EXPECT_NEAR(m.slips_detected, expected, 4 * std::sqrt(expected));
   // Uniform in [0.5, 1.5] x mean: std-dev of the mean 0.29 mean / sqrt(2000) = 0.6 %.
-  EXPECT_NEAR(Mean(m.slip_angle_rad) / kDeg, o.slip_rotation_deg, 0.03 * o.slip_rotation_deg);
+  EXPECT_NEAR(RadToDeg(Mean(m.slip_angle_rad)), o.slip_rotation_deg, 0.03 * o.slip_rotation_deg);
   EXPECT_NEAR(Mean(m.slip_jump_m) * 1e3, o.slip_translation_mm, 0.03 * o.slip_translation_mm);
   // Every slip is seen in the trajectory; two in one 10 ms step count once (expected
   // 2000 x 0.5 Hz x 10 ms = 10 such pairs).

@@ -10,6 +10,7 @@
 
 #include "aurora/keyframe_request_t.hpp"
 #include "common/config/rig_calibration.h"
+#include "common/geometry/angles.h"
 #include "common/mesh/object_library.h"
 #include "common/sim/hand_model.h"
 #include "common/sim/sim_scene.h"
@@ -20,6 +21,8 @@
 
 namespace aurora::fusion {
 namespace {
+
+using geometry::kPi;
 
 // Distance from p to the surface of the axis-aligned cube [-s/2, s/2]^3.
 double CubeSurfaceDistance(const Eigen::Vector3f& p, double s) {
@@ -71,7 +74,7 @@ class FusionTest : public ::testing::Test {
 
 TEST_F(FusionTest, NoiseFreeKeyframesFuseOntoTheSurface) {
   Fusion dut(options_);
-  for (int k = 0; k < 8; ++k) dut.Integrate(Keyframe(k * M_PI / 4, true));
+  for (int k = 0; k < 8; ++k) dut.Integrate(Keyframe(k * kPi / 4, true));
   const std::vector<FusedPoint> cloud = dut.Cloud();
   ASSERT_GT(cloud.size(), 1500u);
   double worst = 0;
@@ -87,7 +90,7 @@ TEST_F(FusionTest, NoiseFreeKeyframesFuseOntoTheSurface) {
 
 TEST_F(FusionTest, NoisyKeyframesStayCloseAndOutliersAreRemoved) {
   Fusion dut(options_);
-  for (int k = 0; k < 8; ++k) dut.Integrate(Keyframe(k * M_PI / 4, false, 10 + k));
+  for (int k = 0; k < 8; ++k) dut.Integrate(Keyframe(k * kPi / 4, false, 10 + k));
   const std::vector<FusedPoint> cloud = dut.Cloud();
   std::vector<double> d;
   for (const FusedPoint& p : cloud) d.push_back(CubeSurfaceDistance(p.p_O, 0.05));

@@ -8,13 +8,15 @@
 #include <gtest/gtest.h>
 
 #include "common/clock/clock.h"
+#include "common/geometry/angles.h"
 #include "common/wire/pose_wire.h"
 #include "common/testing/service_fixture.h"
 
 namespace aurora::hand {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using geometry::DegToRad;
+using geometry::kPi;
 using aurora::hand_command_t;
 using aurora::hand_state_t;
 
@@ -106,7 +108,7 @@ TEST_F(HandServiceRealTimeTest, ProgressRunsFromZeroToOneOverASegmentAndEndsDone
   // 30 deg/s for 0.5 s about +z (no slip configured), about the object's centre.
   const Eigen::Isometry3d X_end = wire::FromLcm(states->back().X_WO_true);
   const Eigen::AngleAxisd turned(X_end.linear() * X_start.linear().transpose());
-  EXPECT_NEAR(turned.angle(), 15 * kPi / 180 * 49 / 50, 1e-6);
+  EXPECT_NEAR(turned.angle(), DegToRad(15) * 49 / 50, 1e-6);
   EXPECT_NEAR(turned.axis().z(), 1.0, 1e-9);
   EXPECT_NEAR((X_end.translation() - X_start.translation()).norm(), 0.0, 1e-9);
   // The fingers gaited.

@@ -4,14 +4,18 @@
 
 #include <gtest/gtest.h>
 
+#include "common/geometry/angles.h"
 #include "services/tracker/core/pose_source.h"
 
 namespace aurora::tracker {
 namespace {
 
+using geometry::DegToRad;
+using geometry::RadToDeg;
+
 Eigen::Isometry3d Pose(double yaw_deg, double x_m = 0) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  X.linear() = Eigen::AngleAxisd(DegToRad(yaw_deg), Eigen::Vector3d::UnitY()).toRotationMatrix();
   X.translation() = Eigen::Vector3d(x_m, 0, 0.55);
   return X;
 }
@@ -29,7 +33,7 @@ TEST_F(KeyframeFilterTest, ThePapersRuleFrameByFrame) {
   int first_again = -1;
   for (int k = 1; k <= 12; ++k) {
     const KeyframeDecision d = dut.Observe(Pose(k), 1000);
-    EXPECT_NEAR(d.pose_update, M_PI / 180, 1e-6);  // frame to frame
+    EXPECT_NEAR(d.pose_update, DegToRad(1), 1e-6);  // frame to frame
     if (d.is_keyframe && first_again < 0) first_again = k;
   }
   EXPECT_EQ(first_again, 10);
@@ -108,10 +112,10 @@ TEST(NoisyTruePoseSourceTest, ErrorHasTheConfiguredRmsAndIsSmoothAndSeeded) {
     prev = pa;
   }
   EXPECT_TRUE(differs);
-  EXPECT_NEAR(std::sqrt(sum_rot2 / n) * 180 / M_PI, 6.0, 0.6);
+  EXPECT_NEAR(RadToDeg(std::sqrt(sum_rot2 / n)), 6.0, 0.6);
   EXPECT_NEAR(std::sqrt(sum_trans2 / n) * 1000, 3.0, 0.3);
   // Smooth: frame-to-frame changes far below the error itself.
-  EXPECT_LT(max_step * 180 / M_PI, 3.0);
+  EXPECT_LT(RadToDeg(max_step), 3.0);
 }
 
 }  // namespace

@@ -4,10 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include "common/geometry/angles.h"
+
 namespace aurora::planner {
 namespace {
 
 using Alignment = ActionMapping::Alignment;
+using geometry::kPi;
 constexpr size_t kNegX = 0, kNegY = 1, kPosZ = 2;  // indices into kActions
 
 Eigen::Isometry3d CameraAt(const Eigen::Vector3d& p_W) {
@@ -28,9 +31,9 @@ TEST(NbvToActionTest, QuarterTurnAboutMinusX) {
   const ActionMapping m = MapNbvToAction({0, 0, 1}, {0, 0, 0}, Eigen::Isometry3d::Identity(),
                                          CameraAt({0, 0.5, 0}), 1e-6);
   EXPECT_EQ(m.alignment, Alignment::kGeneral);
-  EXPECT_NEAR(m.theta_rad, M_PI / 2, 1e-12);
-  EXPECT_TRUE(m.omega_W.isApprox(Eigen::Vector3d(-M_PI / 2, 0, 0), 1e-12));
-  EXPECT_NEAR(m.scores[kNegX], M_PI / 2, 1e-12);
+  EXPECT_NEAR(m.theta_rad, kPi / 2, 1e-12);
+  EXPECT_TRUE(m.omega_W.isApprox(Eigen::Vector3d(-kPi / 2, 0, 0), 1e-12));
+  EXPECT_NEAR(m.scores[kNegX], kPi / 2, 1e-12);
   EXPECT_NEAR(m.scores[kNegY], 0, 1e-12);
   EXPECT_NEAR(m.scores[kPosZ], 0, 1e-12);
   EXPECT_EQ(m.best, kNegX);
@@ -40,15 +43,15 @@ TEST(NbvToActionTest, ObjectPoseAndCentreEnterThroughRwoAndTheCameraDirection) {
   // R_WO: pi/2 about z, so u_O = +x is d_W = +y. The object's centre c_O = (0, 0, 0.01) sits
   // at (0.1, 0, 0.11) in W; the camera at (0.1, -0.3, 0.41): v_W = (0, -1, 1) / sqrt 2.
   Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
-  X_WO.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  X_WO.linear() = Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   X_WO.translation() = Eigen::Vector3d(0.1, 0, 0.1);
   const ActionMapping m = MapNbvToAction({1, 0, 0}, {0, 0, 0.01}, X_WO, CameraAt({0.1, -0.3, 0.41}), 1e-6);
   EXPECT_TRUE(m.d_W.isApprox(Eigen::Vector3d(0, 1, 0), 1e-12));
   EXPECT_TRUE(m.v_W.isApprox(Eigen::Vector3d(0, -1, 1) / std::sqrt(2.0), 1e-12));
   // d^T v = -1/sqrt 2: theta = 3 pi / 4; d x v = (1, 0, 0) / sqrt 2 -> k = +x.
-  EXPECT_NEAR(m.theta_rad, 3 * M_PI / 4, 1e-12);
-  EXPECT_TRUE(m.omega_W.isApprox(Eigen::Vector3d(3 * M_PI / 4, 0, 0), 1e-12));
-  EXPECT_NEAR(m.scores[kNegX], -3 * M_PI / 4, 1e-12);
+  EXPECT_NEAR(m.theta_rad, 3 * kPi / 4, 1e-12);
+  EXPECT_TRUE(m.omega_W.isApprox(Eigen::Vector3d(3 * kPi / 4, 0, 0), 1e-12));
+  EXPECT_NEAR(m.scores[kNegX], -3 * kPi / 4, 1e-12);
   EXPECT_NEAR(m.scores[kNegY], 0, 1e-12);
   EXPECT_NEAR(m.scores[kPosZ], 0, 1e-12);
   EXPECT_NE(m.best, kNegX);  // turning about -x turns the NBV away
@@ -92,9 +95,9 @@ TEST(NbvToActionTest, AntiparallelTurnsHalfwayAboutTheMostPerpendicularAxis) {
   const ActionMapping m = MapNbvToAction({0, -1, 0}, {0, 0, 0}, Eigen::Isometry3d::Identity(),
                                          CameraAt({0, 0.5, 0}), 1e-6);
   EXPECT_EQ(m.alignment, Alignment::kAntiparallel);
-  EXPECT_NEAR(m.theta_rad, M_PI, 1e-12);
-  EXPECT_TRUE(m.omega_W.isApprox(Eigen::Vector3d(-M_PI, 0, 0), 1e-12));
-  EXPECT_NEAR(m.scores[kNegX], M_PI, 1e-12);
+  EXPECT_NEAR(m.theta_rad, kPi, 1e-12);
+  EXPECT_TRUE(m.omega_W.isApprox(Eigen::Vector3d(-kPi, 0, 0), 1e-12));
+  EXPECT_NEAR(m.scores[kNegX], kPi, 1e-12);
   EXPECT_NEAR(m.scores[kNegY], 0, 1e-12);
   EXPECT_NEAR(m.scores[kPosZ], 0, 1e-12);
   EXPECT_EQ(m.best, kNegX);
@@ -111,33 +114,32 @@ TEST(NbvToActionTest, AntiparallelTurnsHalfwayAboutTheMostPerpendicularAxis) {
   const ActionMapping tilted = MapNbvToAction(-v, {0, 0, 0}, Eigen::Isometry3d::Identity(),
                                               CameraAt(0.5 * v), 1e-6);
   EXPECT_EQ(tilted.best, kNegY);
-  EXPECT_NEAR(tilted.scores[kNegY], M_PI, 1e-12);
+  EXPECT_NEAR(tilted.scores[kNegY], kPi, 1e-12);
 }
 
 TEST(NbvToActionTest, SweepScoresCountWhatEachRotationBringsIntoView) {
   // Camera along +y. Uncertainty on the top (+z) only: a turn about -x brings +z to +y at a
   // quarter turn; about -y it stays 90 deg away; about +z it does not move.
   const std::vector<Eigen::Vector3d> u = {{0, 0, 1}, {0, 1, 0}, {0, -1, 0}};
-  const auto s = SweepScores(u, {1.0, 0.0, 0.0}, Eigen::Matrix3d::Identity(), {0, 1, 0}, M_PI,
-                             M_PI / 3, 12);
+  const auto s =
+      SweepScores(u, {1.0, 0.0, 0.0}, Eigen::Matrix3d::Identity(), {0, 1, 0}, kPi, kPi / 3, 12);
   EXPECT_DOUBLE_EQ(s[kNegX], 1.0);
   EXPECT_DOUBLE_EQ(s[kNegY], 0.0);
   EXPECT_DOUBLE_EQ(s[kPosZ], 0.0);
   // What is already in view does not count; the back (-y) comes round about -x and +z by pi.
-  const auto back = SweepScores(u, {0.0, 2.0, 1.0}, Eigen::Matrix3d::Identity(), {0, 1, 0},
-                                M_PI, M_PI / 3, 12);
+  const auto back =
+      SweepScores(u, {0.0, 2.0, 1.0}, Eigen::Matrix3d::Identity(), {0, 1, 0}, kPi, kPi / 3, 12);
   EXPECT_DOUBLE_EQ(back[kNegX], 1.0 / 3);
   EXPECT_DOUBLE_EQ(back[kNegY], 0.0);
   EXPECT_DOUBLE_EQ(back[kPosZ], 1.0 / 3);
   // The segment's angle matters: a sixth of a turn brings +z within 60 deg of +y, not less.
   EXPECT_DOUBLE_EQ(SweepScores(u, {1.0, 0, 0}, Eigen::Matrix3d::Identity(), {0, 1, 0},
-                               M_PI / 6 - 0.01, M_PI / 3, 12)[kNegX],
+                               kPi / 6 - 0.01, kPi / 3, 12)[kNegX],
                    0.0);
   // The object's orientation: R_WO turns u_O = +x to +z in W.
   const Eigen::Matrix3d R_WO =
-      Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  EXPECT_DOUBLE_EQ(SweepScores({{1, 0, 0}}, {1.0}, R_WO, {0, 1, 0}, M_PI, M_PI / 3, 12)[kNegX],
-                   1.0);
+      Eigen::AngleAxisd(-kPi / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  EXPECT_DOUBLE_EQ(SweepScores({{1, 0, 0}}, {1.0}, R_WO, {0, 1, 0}, kPi, kPi / 3, 12)[kNegX], 1.0);
 }
 
 }  // namespace

@@ -7,10 +7,13 @@
 
 #include "aurora/hand_command_t.hpp"
 #include "aurora/plan_record_t.hpp"
+#include "common/geometry/angles.h"
 #include "common/testing/service_fixture.h"
 
 namespace aurora::planner {
 namespace {
+
+using geometry::kPi;
 
 class PlannerServiceTest : public testing::ServiceFixture<PlannerService, config::PlannerOptions> {
  protected:
@@ -215,7 +218,7 @@ TEST_F(PlannerServiceTest, RayGpisStartsWithPlusZThenPlansOnTheCloudWithDiagnost
   // A hemisphere of 4 cm radius (z <= 0 in O) is fused; the segment ends.
   aurora::point_cloud_t c{};
   c.utime = 6 * kS;
-  const double golden = M_PI * (3 - std::sqrt(5.0));
+  const double golden = kPi * (3 - std::sqrt(5.0));
   for (int i = 0; i < 4000; ++i) {
     const double z = -(i + 0.5) / 4000, rho = std::sqrt(1 - z * z);
     c.p_m.push_back({static_cast<float>(0.04 * rho * std::cos(golden * i)),

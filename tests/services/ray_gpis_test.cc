@@ -5,11 +5,17 @@
 #include <gtest/gtest.h>
 
 #include "common/config/config_loader.h"
+#include "common/geometry/angles.h"
 #include "common/mesh/object_library.h"
 #include "common/mesh/surface_sampling.h"
 
 namespace aurora::planner {
 namespace {
+
+using geometry::DegToRad;
+using geometry::kPi;
+using geometry::kTwoPi;
+using geometry::RadToDeg;
 
 constexpr double kRadius = 0.04;
 
@@ -51,7 +57,7 @@ TEST_F(RayGpisTest, FibonacciDirectionsAreUnitAndEvenlySpread) {
   }
   EXPECT_LT((mean / 1024).norm(), 1e-3);
   // Mean spacing sqrt(4 pi / N) = 6.3 deg: no direction is isolated by more than 8 deg.
-  EXPECT_GT(min_dot_nn, std::cos(8.0 * M_PI / 180));
+  EXPECT_GT(min_dot_nn, std::cos(DegToRad(8.0)));
 }
 
 TEST_F(RayGpisTest, OrientedBoxCentreOfARotatedBox) {
@@ -99,10 +105,10 @@ TEST_F(RayGpisTest, ReceptiveFieldWeightsIntegrateTheShellVolume) {
     const Eigen::Vector3d q = (x.col(s) - c) / 0.04;  // in units of r
     EXPECT_GE(q.norm(), 0.75 - 1e-12);
     EXPECT_LE(q.norm(), 0.85 + 1e-12);
-    EXPECT_GE(q.normalized().dot(u), std::cos(20 * M_PI / 180) - 1e-12);
+    EXPECT_GE(q.normalized().dot(u), std::cos(DegToRad(20)) - 1e-12);
   }
   // Integral of t^2 dt dOmega over the band and the cap (Gauss-Legendre 3 is exact for t^2).
-  const double omega = 2 * M_PI * (1 - std::cos(20 * M_PI / 180));
+  const double omega = kTwoPi * (1 - std::cos(DegToRad(20)));
   EXPECT_NEAR(sum, omega * (std::pow(0.85, 3) - std::pow(0.75, 3)) / 3, 1e-12);
 }
 
@@ -116,7 +122,7 @@ TEST_F(RayGpisTest, EveryRayHitsASphereAtTheAnalyticDepth) {
   EXPECT_EQ(f.num_hits, 256);
   EXPECT_EQ(f.num_misses, 0);
   // Point spacing of 20k points on the sphere: sqrt(4 pi R^2 / N), about 1 mm.
-  const double spacing = std::sqrt(4 * M_PI * kRadius * kRadius / 20000);
+  const double spacing = std::sqrt(4 * kPi * kRadius * kRadius / 20000);
   EXPECT_NEAR(f.d1nn_m, spacing, 0.3 * spacing);
   // The first sample within tau_hit of P_t: every point is on the sphere, so no sample before
   // depth R - tau_hit is within tau_hit; the first after it is, to one sample and the spacing.
@@ -254,7 +260,8 @@ TEST_F(RayGpisTest, LocalSolverPicksTheDenseNbvOnAtLeast95PercentOfSteps) {
       same += a.best == b.best || b.Score(ia) >= (1 - 1e-6) * b.Score(ib);
       if (a.best != b.best) {
         const double cos_ab = a.u[static_cast<size_t>(a.best)].dot(b.u[static_cast<size_t>(b.best)]);
-        differences += " " + name + ": " + std::to_string(std::acos(std::min(1.0, cos_ab)) * 180 / M_PI) + " deg;";
+        differences += " " + name + ": " +
+                       std::to_string(RadToDeg(std::acos(std::min(1.0, cos_ab)))) + " deg;";
       }
     }
   }

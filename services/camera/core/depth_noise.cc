@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "common/geometry/angles.h"
 #include "common/sim/sim_scene.h"
 
 namespace aurora::camera {
@@ -62,7 +63,7 @@ DepthNoiseModel::DepthNoiseModel(const config::DepthNoiseOptions& options, doubl
       noise_free_(noise_free),
       sigma0_m_(options.sigma0_mm() / 1000.0),
       sigma_rel_(options.sigma_rel()),
-      min_cos_incidence_(std::cos(options.max_incidence_deg() * M_PI / 180.0)) {}
+      min_cos_incidence_(std::cos(geometry::DegToRad(options.max_incidence_deg()))) {}
 
 double DepthNoiseModel::SampleBias(uint64_t noise_seed) const {
   if (noise_free_ || options_.bias_sigma_mm() <= 0) return 0.0;

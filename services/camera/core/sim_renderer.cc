@@ -39,6 +39,22 @@ uint8_t ToByte(double x) {
   return static_cast<uint8_t>(std::lround(std::clamp(x, 0.0, 1.0) * 255.0));
 }
 
+// A ray from the camera centre along unit `d`, before Embree traces it.
+void InitRay(const Eigen::Vector3f& d, RTCRayHit* rh) {
+  rh->ray.org_x = rh->ray.org_y = rh->ray.org_z = 0.f;
+  rh->ray.dir_x = d.x();
+  rh->ray.dir_y = d.y();
+  rh->ray.dir_z = d.z();
+  rh->ray.tnear = 0.f;
+  rh->ray.tfar = std::numeric_limits<float>::infinity();
+  rh->ray.mask = 0xFFFFFFFFu;
+  rh->ray.id = 0;
+  rh->ray.flags = 0;
+  rh->ray.time = 0.f;
+  rh->hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh->hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+}
+
 // Slowly varying, low-contrast wall texture: nothing there for a tracker to lock on to.
 Eigen::Vector3d WallColour(double x, double y) {
   const double s = 0.5 + 0.08 * std::sin(7.0 * x) * std::cos(5.0 * y);
@@ -193,20 +209,31 @@ PixelRect SimRenderer::VisibleRect(const Eigen::Isometry3d& X_CO,
 
 void SimRenderer::Render(const Eigen::Isometry3d& X_WO, const sim::JointVector& q,
                          uint64_t noise_seed, SimFrame* out) {
-  const int w = rig_.camera.width_px, h = rig_.camera.height_px;
-  const size_t num_pixels = static_cast<size_t>(w) * h;
-  Embree& e = *embree_;
   const Eigen::Isometry3d X_CO = X_CW_ * X_WO;
   out->X_CO = X_CO;
+  const std::vector<sim::Box> links_W = hand_->Links(q);
+  PlaceScene(X_CO, links_W);
+  RestoreWall(noise_seed, out);
+  std::vector<sim::Box> links_C = links_W;
+  for (sim::Box& b : links_C) b.X_WB = X_CW_ * b.X_WB;  // (now box in C)
+  out->rect = VisibleRect(X_CO, links_C);
+  if (out->rect.empty()) return;
+  const PixelRect& rect = out->rect;
+  for (int v = rect.v0; v < rect.v1; ++v) {
+    TraceRow(v, rect);
+    ShadeRow(v, rect, X_CO, out);
+  }
+  noise_.Apply(out->true_depth_m, cos_incidence_, rig_.camera.width_px, rect,
+               noise_.SampleBias(noise_seed), noise_seed, &out->depth.data);
+}
 
+void SimRenderer::PlaceScene(const Eigen::Isometry3d& X_CO, const std::vector<sim::Box>& links_W) {
+  Embree& e = *embree_;
   // The object instance at X_CO.
   Eigen::Matrix<float, 3, 4> xfm = X_CO.matrix().topRows<3>().cast<float>();
   rtcSetGeometryTransform(e.instance, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm.data());
   rtcCommitGeometry(e.instance);
   // The hand's boxes, in C.
-  const std::vector<sim::Box> links_W = hand_->Links(q);
-  std::vector<sim::Box> links_C = links_W;
-  for (sim::Box& b : links_C) b.X_WB = X_CW_ * b.X_WB;  // (now box in C)
   std::vector<float> vertices;
   std::vector<unsigned> indices;
   vertices.reserve(e.hand_vertices * 3);
@@ -223,10 +250,14 @@ void SimRenderer::Render(const Eigen::Isometry3d& X_WO, const sim::JointVector& 
   rtcUpdateGeometryBuffer(e.hand, RTC_BUFFER_TYPE_INDEX, 0);
   rtcCommitGeometry(e.hand);
   rtcCommitScene(e.scene);
+}
 
-  // Start from the wall. A frame that Render filled before is the wall outside its rect:
-  // only that rect is put back (a few % of the image), not the whole frame copied again.
-  // The measured depth is a new noisy wall every frame.
+void SimRenderer::RestoreWall(uint64_t noise_seed, SimFrame* out) const {
+  // A frame that Render filled before is the wall outside its rect: only that rect is put
+  // back (a few % of the image), not the whole frame copied again. The measured depth is a
+  // new noisy wall every frame.
+  const int w = rig_.camera.width_px, h = rig_.camera.height_px;
+  const size_t num_pixels = static_cast<size_t>(w) * h;
   const int wall_variant = static_cast<int>(sim::SplitMix64(noise_seed) % kWallVariants);
   const bool reused = out->color.width == w && out->color.height == h &&
                       out->color.data.size() == 3 * num_pixels &&
@@ -249,69 +280,58 @@ void SimRenderer::Render(const Eigen::Isometry3d& X_WO, const sim::JointVector& 
     out->true_depth_m = wall_z_m_;
   }
   out->depth.data = wall_depth_mm_[wall_variant];
-  out->rect = VisibleRect(X_CO, links_C);
-  const PixelRect& rect = out->rect;
-  if (rect.empty()) return;
+}
 
-  const Eigen::Matrix3d R_OC = X_CO.linear().transpose();
-  const Eigen::Vector3d p_OC = -R_OC * X_CO.translation();
-  // A row of the rect at a time as one stream of coherent rays: Embree traces them in packets.
+void SimRenderer::TraceRow(int v, const PixelRect& rect) {
+  // The row as one stream of coherent rays: Embree traces them in packets.
+  Embree& e = *embree_;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   const int row_length = rect.u1 - rect.u0;
   e.rays.resize(static_cast<size_t>(row_length));
-  for (int v = rect.v0; v < rect.v1; ++v) {
-    for (int u = rect.u0; u < rect.u1; ++u) {
-      const Eigen::Vector3f& d = ray_dir_C_[static_cast<size_t>(v) * w + u];
-      RTCRayHit& rh = e.rays[u - rect.u0];
-      rh.ray.org_x = rh.ray.org_y = rh.ray.org_z = 0.f;
-      rh.ray.dir_x = d.x();
-      rh.ray.dir_y = d.y();
-      rh.ray.dir_z = d.z();
-      rh.ray.tnear = 0.f;
-      rh.ray.tfar = std::numeric_limits<float>::infinity();
-      rh.ray.mask = 0xFFFFFFFFu;
-      rh.ray.id = 0;
-      rh.ray.flags = 0;
-      rh.ray.time = 0.f;
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    }
-    rtcIntersect1M(e.scene, &context, e.rays.data(), static_cast<unsigned>(row_length),
-                   sizeof(RTCRayHit));
-    for (int u = rect.u0; u < rect.u1; ++u) {
-      const size_t i = static_cast<size_t>(v) * w + u;
-      const Eigen::Vector3f& d = ray_dir_C_[i];
-      const RTCRayHit& rh = e.rays[u - rect.u0];
-      cos_incidence_[i] = d.z();
-      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;  // the wall
-      const double t = rh.ray.tfar;
-      const Eigen::Vector3d dir = d.cast<double>();
-      const Eigen::Vector3d p_C = t * dir;
-      if (p_C.z() >= wall_z_m_[i]) continue;
-      // Ng is in the space of the hit geometry: the object's frame for the instance.
-      Eigen::Vector3d n(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
-      const bool is_object = rh.hit.instID[0] == kObjectInstance;
-      if (is_object) n = X_CO.linear() * n;
-      n.normalize();
-      const double cos_i = std::abs(n.dot(dir));
-      Eigen::Vector3d albedo;
-      if (is_object) {
-        const Eigen::Vector3d p_O = R_OC * p_C + p_OC;
-        albedo = texture_.Albedo(p_O.cast<float>()).cast<double>();
-        out->mask.data[i] = 255;
-      } else {
-        albedo = Eigen::Vector3d(0.42, 0.42, 0.45);  // grey 3D-printed links
-      }
-      const double shade = options_.ambient() + (1 - options_.ambient()) * cos_i;
-      for (int k = 0; k < 3; ++k) out->color.data[3 * i + k] = ToByte(shade * albedo[k]);
-      out->true_depth_m[i] = static_cast<float>(p_C.z());
-      cos_incidence_[i] = static_cast<float>(cos_i);
-    }
+  for (int u = rect.u0; u < rect.u1; ++u) {
+    InitRay(ray_dir_C_[static_cast<size_t>(v) * rig_.camera.width_px + u], &e.rays[u - rect.u0]);
   }
-  noise_.Apply(out->true_depth_m, cos_incidence_, w, rect, noise_.SampleBias(noise_seed),
-               noise_seed, &out->depth.data);
+  rtcIntersect1M(e.scene, &context, e.rays.data(), static_cast<unsigned>(row_length),
+                 sizeof(RTCRayHit));
+}
+
+void SimRenderer::ShadeRow(int v, const PixelRect& rect, const Eigen::Isometry3d& X_CO,
+                           SimFrame* out) {
+  const Embree& e = *embree_;
+  const Eigen::Matrix3d R_OC = X_CO.linear().transpose();
+  const Eigen::Vector3d p_OC = -R_OC * X_CO.translation();
+  for (int u = rect.u0; u < rect.u1; ++u) {
+    const size_t i = static_cast<size_t>(v) * rig_.camera.width_px + u;
+    const Eigen::Vector3f& d = ray_dir_C_[i];
+    const RTCRayHit& rh = e.rays[u - rect.u0];
+    cos_incidence_[i] = d.z();
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;  // the wall
+    const double t = rh.ray.tfar;
+    const Eigen::Vector3d dir = d.cast<double>();
+    const Eigen::Vector3d p_C = t * dir;
+    if (p_C.z() >= wall_z_m_[i]) continue;
+    // Ng is in the space of the hit geometry: the object's frame for the instance.
+    Eigen::Vector3d n(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+    const bool is_object = rh.hit.instID[0] == kObjectInstance;
+    if (is_object) n = X_CO.linear() * n;
+    n.normalize();
+    const double cos_i = std::abs(n.dot(dir));
+    Eigen::Vector3d albedo;
+    if (is_object) {
+      const Eigen::Vector3d p_O = R_OC * p_C + p_OC;
+      albedo = texture_.Albedo(p_O.cast<float>()).cast<double>();
+      out->mask.data[i] = 255;
+    } else {
+      albedo = Eigen::Vector3d(0.42, 0.42, 0.45);  // grey 3D-printed links
+    }
+    // Lambert shading from the lamp at the camera.
+    const double shade = options_.ambient() + (1 - options_.ambient()) * cos_i;
+    for (int k = 0; k < 3; ++k) out->color.data[3 * i + k] = ToByte(shade * albedo[k]);
+    out->true_depth_m[i] = static_cast<float>(p_C.z());
+    cos_incidence_[i] = static_cast<float>(cos_i);
+  }
 }
 
 }  // namespace aurora::camera

@@ -52,7 +52,14 @@ class SimRenderer {
   struct Embree;
 
   void BuildBackground();
+  // Render's steps: the object at X_CO and the hand's links in the Embree scene; the wall
+  // back in the previous frame's rect; the rect that can see the object or the hand; per
+  // row of it, the ray cast and the shading of what the rays hit (colour, truth, incidence).
+  void PlaceScene(const Eigen::Isometry3d& X_CO, const std::vector<sim::Box>& links_W);
+  void RestoreWall(uint64_t noise_seed, SimFrame* out) const;
   PixelRect VisibleRect(const Eigen::Isometry3d& X_CO, const std::vector<sim::Box>& links_C) const;
+  void TraceRow(int v, const PixelRect& rect);
+  void ShadeRow(int v, const PixelRect& rect, const Eigen::Isometry3d& X_CO, SimFrame* out);
 
   config::Rig rig_;
   Eigen::Isometry3d X_CW_;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "common/geometry/angles.h"
 
 namespace aurora::camera {
 
@@ -31,7 +32,8 @@ CameraFrame TestPatternSource::Render(int64_t seq) const {
   mask.height = h;
   mask.data.assign(static_cast<size_t>(w) * h, 0);
 
-  const double phase = 2.0 * M_PI * static_cast<double>(seq % kFramesPerTurn) / kFramesPerTurn;
+  const double phase =
+      geometry::kTwoPi * static_cast<double>(seq % kFramesPerTurn) / kFramesPerTurn;
   const double radius_px = 0.12 * std::min(w, h);
   const double u0 = camera_.cx_px + 0.25 * w * std::cos(phase);
   const double v0 = camera_.cy_px + 0.25 * h * std::sin(phase);

@@ -14,6 +14,76 @@ namespace {
 constexpr int kKeyBits = 21;  // per axis: +-2^20 voxels
 constexpr int64_t kKeyOffset = int64_t{1} << (kKeyBits - 1);
 
+using PointCloud = pcl::PointCloud<pcl::PointNormal>;
+
+// pi^-1: the masked depth back-projected into the camera frame C. A pixel is used when it and
+// its 4 neighbours have depth (erodes the mask by one pixel) and no neighbour is farther than
+// `edge_m` (flying pixels at silhouettes).
+std::vector<Eigen::Vector3f> BackProject(const DepthKeyframe& kf, double edge_m) {
+  const int w = kf.width, h = kf.height;
+  std::vector<Eigen::Vector3f> points_C;
+  points_C.reserve(static_cast<size_t>(w) * h / 8);
+  for (int v = 1; v + 1 < h; ++v) {
+    for (int u = 1; u + 1 < w; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      const uint16_t d = kf.depth_mm[i];
+      if (d == 0) continue;
+      const uint16_t n[4] = {kf.depth_mm[i - 1], kf.depth_mm[i + 1], kf.depth_mm[i - w],
+                             kf.depth_mm[i + w]};
+      bool keep = true;
+      for (uint16_t dn : n) keep = keep && dn != 0 && std::abs(int(dn) - int(d)) <= edge_m * 1000.0;
+      if (!keep) continue;
+      const float z = d * 1e-3f;
+      points_C.emplace_back(static_cast<float>((u + 0.5 - kf.camera.cx_px) / kf.camera.fx_px) * z,
+                            static_cast<float>((v + 0.5 - kf.camera.cy_px) / kf.camera.fy_px) * z,
+                            z);
+    }
+  }
+  return points_C;
+}
+
+// T_OC: the points into the object frame O, each with its unit direction towards the camera
+// (in the normal fields, which PCL's voxel grid averages with the points).
+PointCloud::Ptr ToObjectFrame(const std::vector<Eigen::Vector3f>& points_C,
+                              const Eigen::Isometry3d& X_OC) {
+  const Eigen::Vector3f c_O = X_OC.translation().cast<float>();  // camera centre in O
+  const Eigen::Matrix3f R_OC = X_OC.linear().cast<float>();
+  PointCloud::Ptr points_O(new PointCloud);
+  points_O->reserve(points_C.size());
+  for (const Eigen::Vector3f& p_C : points_C) {
+    const Eigen::Vector3f p_O = R_OC * p_C + c_O;
+    const Eigen::Vector3f view = (c_O - p_O).normalized();
+    pcl::PointNormal pt;
+    pt.x = p_O.x();
+    pt.y = p_O.y();
+    pt.z = p_O.z();
+    pt.normal_x = view.x();
+    pt.normal_y = view.y();
+    pt.normal_z = view.z();
+    points_O->push_back(pt);
+  }
+  return points_O;
+}
+
+// C(.): PCL's voxel grid, then statistical outlier removal, on one keyframe's points.
+PointCloud Filter(const PointCloud::Ptr& points_O, const config::FusionOptions& options) {
+  PointCloud::Ptr down(new PointCloud);
+  pcl::VoxelGrid<pcl::PointNormal> grid;
+  const float leaf = static_cast<float>(options.voxel_size_m());
+  grid.setInputCloud(points_O);
+  grid.setLeafSize(leaf, leaf, leaf);
+  grid.setDownsampleAllData(true);  // averages the view directions too
+  grid.filter(*down);
+  if (static_cast<int>(down->size()) <= options.outlier_mean_k()) return *down;
+  PointCloud kept;
+  pcl::StatisticalOutlierRemoval<pcl::PointNormal> sor;
+  sor.setInputCloud(down);
+  sor.setMeanK(options.outlier_mean_k());
+  sor.setStddevMulThresh(options.outlier_stddev_mul());
+  sor.filter(kept);
+  return kept;
+}
+
 }  // namespace
 
 Fusion::Fusion(const config::FusionOptions& options) : options_(options) {}
@@ -28,74 +98,26 @@ int64_t Fusion::Key(const Eigen::Vector3f& p) const {
   return key;
 }
 
+// P_t = C(P_{t-1} U T_OC pi^-1(D_t, M_t, K)), with C(.) applied to the keyframe's points
+// before they merge into the voxel map.
 int Fusion::Integrate(const DepthKeyframe& kf) {
-  const int w = kf.width, h = kf.height;
-  const Eigen::Isometry3d X_OC = kf.X_CO.inverse();
-  const Eigen::Vector3f c_O = X_OC.translation().cast<float>();  // camera centre in O
-  const Eigen::Matrix3f R_OC = X_OC.linear().cast<float>();
-  const double edge_m = options_.edge_threshold_m();
-
-  // pi^-1: masked depth -> camera frame -> object frame. A pixel is used when it and its 4
-  // neighbours have depth (erodes the mask by one pixel) and no neighbour is farther than the
-  // edge threshold (flying pixels at silhouettes).
-  pcl::PointCloud<pcl::PointNormal>::Ptr points(new pcl::PointCloud<pcl::PointNormal>);
-  points->reserve(static_cast<size_t>(w) * h / 8);
-  for (int v = 1; v + 1 < h; ++v) {
-    for (int u = 1; u + 1 < w; ++u) {
-      const size_t i = static_cast<size_t>(v) * w + u;
-      const uint16_t d = kf.depth_mm[i];
-      if (d == 0) continue;
-      const uint16_t n[4] = {kf.depth_mm[i - 1], kf.depth_mm[i + 1], kf.depth_mm[i - w],
-                             kf.depth_mm[i + w]};
-      bool keep = true;
-      for (uint16_t dn : n) keep = keep && dn != 0 && std::abs(int(dn) - int(d)) <= edge_m * 1000.0;
-      if (!keep) continue;
-      const float z = d * 1e-3f;
-      const Eigen::Vector3f p_C(static_cast<float>((u + 0.5 - kf.camera.cx_px) / kf.camera.fx_px) * z,
-                                static_cast<float>((v + 0.5 - kf.camera.cy_px) / kf.camera.fy_px) * z, z);
-      const Eigen::Vector3f p_O = R_OC * p_C + c_O;
-      const Eigen::Vector3f view = (c_O - p_O).normalized();
-      pcl::PointNormal pt;
-      pt.x = p_O.x();
-      pt.y = p_O.y();
-      pt.z = p_O.z();
-      pt.normal_x = view.x();
-      pt.normal_y = view.y();
-      pt.normal_z = view.z();
-      points->push_back(pt);
-    }
-  }
+  const std::vector<Eigen::Vector3f> points_C = BackProject(kf, options_.edge_threshold_m());
   ++keyframes_;
-  if (points->empty()) return 0;
-
-  // C(.): PCL's voxel grid, then statistical outlier removal, on this keyframe's points.
-  pcl::PointCloud<pcl::PointNormal>::Ptr down(new pcl::PointCloud<pcl::PointNormal>);
-  pcl::VoxelGrid<pcl::PointNormal> grid;
-  const float leaf = static_cast<float>(options_.voxel_size_m());
-  grid.setInputCloud(points);
-  grid.setLeafSize(leaf, leaf, leaf);
-  grid.setDownsampleAllData(true);  // averages the view directions too
-  grid.filter(*down);
-  pcl::PointCloud<pcl::PointNormal> kept;
-  if (static_cast<int>(down->size()) > options_.outlier_mean_k()) {
-    pcl::StatisticalOutlierRemoval<pcl::PointNormal> sor;
-    sor.setInputCloud(down);
-    sor.setMeanK(options_.outlier_mean_k());
-    sor.setStddevMulThresh(options_.outlier_stddev_mul());
-    sor.filter(kept);
-  } else {
-    kept = *down;
-  }
-
-  // Merge into the voxel map in O.
+  if (points_C.empty()) return 0;
+  const PointCloud::Ptr points_O = ToObjectFrame(points_C, kf.X_CO.inverse());
+  const PointCloud kept = Filter(points_O, options_);
   for (const pcl::PointNormal& pt : kept) {
-    const Eigen::Vector3f p(pt.x, pt.y, pt.z);
-    Voxel& vx = voxels_[Key(p)];
-    vx.sum_p += p.cast<double>();
-    vx.sum_view += Eigen::Vector3d(pt.normal_x, pt.normal_y, pt.normal_z);
-    ++vx.count;
+    Merge(Eigen::Vector3f(pt.x, pt.y, pt.z),
+          Eigen::Vector3f(pt.normal_x, pt.normal_y, pt.normal_z));
   }
   return static_cast<int>(kept.size());
+}
+
+void Fusion::Merge(const Eigen::Vector3f& p_O, const Eigen::Vector3f& view_dir_O) {
+  Voxel& vx = voxels_[Key(p_O)];
+  vx.sum_p += p_O.cast<double>();
+  vx.sum_view += view_dir_O.cast<double>();
+  ++vx.count;
 }
 
 std::vector<FusedPoint> Fusion::Cloud() const {

@@ -58,6 +58,9 @@ class Fusion {
     int32_t count = 0;
   };
   int64_t Key(const Eigen::Vector3f& p) const;
+  // One filtered point into the voxel map: its voxel sums the points and their view
+  // directions.
+  void Merge(const Eigen::Vector3f& p_O, const Eigen::Vector3f& view_dir_O);
 
   const config::FusionOptions options_;
   std::unordered_map<int64_t, Voxel> voxels_;

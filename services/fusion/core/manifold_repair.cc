@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include "common/geometry/angles.h"
+
 namespace aurora::mesh {
 namespace {
 
@@ -82,7 +84,7 @@ bool PairAroundEdge(const TriangleMesh& m, const std::vector<int>& group, std::v
     double angle = std::atan2(u.dot(d.cross(e1)), u.dot(e1));
     // Coplanar triangles (sheets lying on each other) must compare equal: 1e-9 rad steps.
     angle = std::round(angle * 1e9) * 1e-9;
-    if (angle <= -M_PI) angle = M_PI;
+    if (angle <= -geometry::kPi) angle = geometry::kPi;
     around.push_back({angle, From(m, h) == lo, h});
   }
   // Sheets that do not cross alternate around the edge, lo -> hi and hi -> lo. Between two

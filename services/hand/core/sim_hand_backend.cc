@@ -4,12 +4,11 @@
 #include <cmath>
 
 #include "common/config/config_loader.h"
+#include "common/geometry/angles.h"
 #include "common/mesh/surface_sampling.h"
 
 namespace aurora::hand {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Gait envelope: the fingers ease into and out of the gait over the first and last quarter
 // second of a segment (smoothstep), so joints do not jump at a segment's ends.
@@ -68,7 +67,8 @@ void SimHandBackend::UpdateReading() {
   const sim::JointVector hold = hand_model_.HoldJoints();
   sim::JointVector q = hold;
   if (motion_.rotating()) {
-    const double phase_rad = 2 * kPi * motion_.segment_elapsed_s() / options_.gait_period_s();
+    const double phase_rad =
+        geometry::kTwoPi * motion_.segment_elapsed_s() / options_.gait_period_s();
     const sim::JointVector gait = hand_model_.GaitJoints(motion_.axis(), phase_rad);
     const double e = GaitEnvelope(motion_.segment_elapsed_s(), motion_.segment_duration_s());
     for (int i = 0; i < sim::kNumJoints; ++i) q[i] = hold[i] + e * (gait[i] - hold[i]);

@@ -3,12 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/geometry/angles.h"
+
 namespace aurora::planner {
-namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-}  // namespace
 
 ActionMapping MapNbvToAction(const Eigen::Vector3d& u_O, const Eigen::Vector3d& c_O,
                              const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_WC,
@@ -27,7 +24,7 @@ ActionMapping MapNbvToAction(const Eigen::Vector3d& u_O, const Eigen::Vector3d& 
     m.omega_W.setZero();
   } else {
     m.alignment = ActionMapping::Alignment::kAntiparallel;
-    m.theta_rad = kPi;
+    m.theta_rad = geometry::kPi;
     Eigen::Vector3d k = Eigen::Vector3d::Zero();
     for (size_t i = 0; i < kActions.size(); ++i) {
       const Eigen::Vector3d axis = sim::AxisDirection_W(kActions[i]);

@@ -4,6 +4,8 @@
 #include <cassert>
 #include <cmath>
 
+#include "common/geometry/angles.h"
+
 namespace aurora::planner {
 
 std::vector<Eigen::Isometry3d> PredictedCameraPoses_O(const PlanningInput& input, sim::Axis axis,
@@ -24,7 +26,7 @@ std::vector<Eigen::Isometry3d> PredictedCameraPoses_O(const PlanningInput& input
 VirtualView::VirtualView(const Eigen::Vector3d& c, const Eigen::Vector3d& centre_O, double radius_m,
                          const Eigen::Vector3d& down_O)
     : c_O(c) {
-  constexpr double kMaxHalfFov_rad = 80.0 * 3.14159265358979323846 / 180.0;
+  constexpr double kMaxHalfFov_rad = geometry::DegToRad(80.0);
   const Eigen::Vector3d to_centre = centre_O - c_O;
   const double distance_m = to_centre.norm();
   const Eigen::Vector3d forward =

@@ -7,13 +7,16 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "services/planner/core/gp.h"
+#include "common/geometry/angles.h"
 #include "common/geometry/point_index.h"
+#include "services/planner/core/gp.h"
 
 namespace aurora::planner {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using geometry::DegToRad;
+using geometry::kPi;
+using geometry::kTwoPi;
 
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -117,7 +120,7 @@ DirectionGrid::DirectionGrid(const std::vector<Eigen::Vector3d>& u) : u_(u) {
   for (size_t r = 0; r < u.size(); ++r) all_[r] = static_cast<uint32_t>(r);
 }
 
-double DirectionGrid::ClassAngle(int k) { return 2.5 * kPi / 180 * (1 << k); }
+double DirectionGrid::ClassAngle(int k) { return DegToRad(2.5) * (1 << k); }
 
 const std::vector<uint32_t>& DirectionGrid::Candidates(const Eigen::Vector3d& w, double rho,
                                                        double radius) const {
@@ -187,8 +190,8 @@ void ReceptiveField(const config::RayGpisOptions& options, const Eigen::Vector3d
   const int rings = options.rf_rings(), sectors = options.rf_sectors();
   std::vector<double> gx, gw;
   GaussLegendre(options.rf_radial_samples(), &gx, &gw);
-  const double cos_delta = std::cos(options.delta_u_deg() * kPi / 180.0);
-  const double cell_solid_angle = 2.0 * kPi * (1.0 - cos_delta) / (rings * sectors);
+  const double cos_delta = std::cos(DegToRad(options.delta_u_deg()));
+  const double cell_solid_angle = kTwoPi * (1.0 - cos_delta) / (rings * sectors);
   const double t_lo = std::max(0.0, t0 - options.delta_t());
   const double t_hi = t0 + options.delta_t();
   const Eigen::Vector3d e1 = u.unitOrthogonal();
@@ -201,7 +204,7 @@ void ReceptiveField(const config::RayGpisOptions& options, const Eigen::Vector3d
     const double cos_theta = 1.0 - (k + 0.5) * (1.0 - cos_delta) / rings;
     const double sin_theta = std::sqrt(std::max(0.0, 1.0 - cos_theta * cos_theta));
     for (int s = 0; s < sectors; ++s) {
-      const double phi = 2.0 * kPi * (s + 0.5 * (k % 2)) / sectors;  // staggered rings
+      const double phi = kTwoPi * (s + 0.5 * (k % 2)) / sectors;  // staggered rings
       const Eigen::Vector3d w =
           cos_theta * u + sin_theta * (std::cos(phi) * e1 + std::sin(phi) * e2);
       for (size_t g = 0; g < gx.size(); ++g) {
@@ -213,46 +216,55 @@ void ReceptiveField(const config::RayGpisOptions& options, const Eigen::Vector3d
   }
 }
 
-RayGpis::RayGpis(const config::RayGpisOptions& options)
-    : options_(options),
-      directions_(FibonacciDirections(options.num_directions())),
-      grid_(directions_) {}
+namespace {
 
-RayField RayGpis::Compute(const std::vector<Eigen::Vector3f>& points_O) const {
+// Integral (4) by quadrature: U = sum_s w_s sigma^2(x_s).
+double IntegrateVariance(const std::vector<double>& w, const Eigen::VectorXd& var) {
+  double U = 0;
+  for (Eigen::Index s = 0; s < var.size(); ++s) U += w[static_cast<size_t>(s)] * var[s];
+  return U;
+}
+
+// A field with every direction excluded, before anything is known of P_t.
+RayField EmptyField(const std::vector<Eigen::Vector3d>& directions) {
   RayField f;
-  const size_t n = directions_.size();
-  f.u = directions_;
+  const size_t n = directions.size();
+  f.u = directions;
   f.kind.assign(n, RayField::kExcluded);
   f.t0.assign(n, std::numeric_limits<double>::quiet_NaN());
   f.U.assign(n, 0.0);
   f.eta.assign(n, 0.0);
-  if (points_O.empty()) return f;
+  return f;
+}
 
-  // --- The KD-tree over P_t, c, r and the median 1-NN spacing.
-  auto clock = std::chrono::steady_clock::now();
-  const PointIndex index(&points_O);
-  f.c = OrientedBoxCentre(points_O);
-  for (const auto& p : points_O) f.r_m = std::max(f.r_m, (p.cast<double>() - f.c).norm());
-  f.d1nn_m = MedianSpacing(points_O, index, options_.spacing_sample_points());
-  f.index_ms = MsSince(clock);
-  if (!(f.r_m > 0)) return f;
+// The ray origin c (the oriented box's centre), r = max |p - c| over P_t and the median 1-NN
+// spacing d1nn.
+void RayFrame(const config::RayGpisOptions& options, const std::vector<Eigen::Vector3f>& points_O,
+              const PointIndex& index, RayField* f) {
+  f->c = OrientedBoxCentre(points_O);
+  for (const auto& p : points_O) f->r_m = std::max(f->r_m, (p.cast<double>() - f->c).norm());
+  f->d1nn_m = MedianSpacing(points_O, index, options.spacing_sample_points());
+}
 
-  // --- Hit rays and first-hit depths (equations 2, A.3 to A.6), on N_t evenly spaced
-  // samples t_j of [0, t_max]. Rather than asking the KD-tree about every sample, every point
-  // p of P_t marks the samples within tau_hit of it: on ray u they are the t_j r within the
-  // chord |t r - w^T u| < sqrt(tau^2 - |w|^2 + (w^T u)^2), w = p - c, and only rays within
-  // asin(tau / |w|) of w can have one (found through a polar grid of the directions). The
-  // first marked sample of each ray is t0: the same as testing every sample.
-  clock = std::chrono::steady_clock::now();
-  const int num_t = options_.num_ray_samples();
-  const double dt_m = options_.t_max() / (num_t - 1) * f.r_m;  // sample spacing in metres
-  const double tau = options_.tau_hit_m();
+// Hit rays and first-hit depths (equations 2, A.3 to A.6), on N_t evenly spaced samples t_j
+// of [0, t_max]. Rather than asking the KD-tree about every sample, every point p of P_t
+// marks the samples within tau_hit of it: on ray u they are the t_j r within the chord
+// |t r - w^T u| < sqrt(tau^2 - |w|^2 + (w^T u)^2), w = p - c, and only rays within
+// asin(tau / |w|) of w can have one (found through `grid`). The first marked sample of each
+// ray is t0: the same as testing every sample. Marks the hits in `f` (kind, t0, counts) and
+// returns their indices, in increasing order.
+std::vector<size_t> FirstHits(const config::RayGpisOptions& options, const DirectionGrid& grid,
+                              const std::vector<Eigen::Vector3f>& points_O, RayField* f) {
+  const size_t n = f->u.size();
+  const int num_t = options.num_ray_samples();
+  const double dt_m = options.t_max() / (num_t - 1) * f->r_m;  // sample spacing in metres
+  const double tau = options.tau_hit_m();
   std::vector<int> first(n, num_t);  // first sample within tau; num_t: none
   for (const Eigen::Vector3f& p : points_O) {
-    const Eigen::Vector3d w = p.cast<double>() - f.c;
+    const Eigen::Vector3d w = p.cast<double>() - f->c;
     const double rho = w.norm();
-    for (uint32_t i : grid_.Candidates(w, rho, tau)) {
-      const double a = w.dot(f.u[i]);
+    for (uint32_t i : grid.Candidates(w, rho, tau)) {
+      const double a = w.dot(f->u[i]);
       const double chord2 = tau * tau - (rho * rho - a * a);
       if (chord2 <= 0) continue;
       const double h = std::sqrt(chord2);
@@ -262,144 +274,202 @@ RayField RayGpis::Compute(const std::vector<Eigen::Vector3f>& points_O) const {
     }
   }
   std::vector<size_t> hits;
-  std::vector<Eigen::Vector3d> hit_dirs;
   for (size_t i = 0; i < n; ++i) {
     if (first[i] >= num_t) continue;  // m_i = 0 (A.4)
-    f.kind[i] = RayField::kHit;
-    f.t0[i] = options_.t_max() * first[i] / (num_t - 1);  // (A.5)
+    f->kind[i] = RayField::kHit;
+    f->t0[i] = options.t_max() * first[i] / (num_t - 1);  // (A.5)
     hits.push_back(i);
-    hit_dirs.push_back(f.u[i]);
   }
-  f.num_hits = static_cast<int>(hits.size());
-  f.num_misses = static_cast<int>(n) - f.num_hits;
+  f->num_hits = static_cast<int>(hits.size());
+  f->num_misses = static_cast<int>(n) - f->num_hits;
+  return hits;
+}
 
-  // --- Miss-ray anchors: cosine-weighted interpolation of nearby hit depths (A.7 to A.9);
-  // a miss without a hit neighbour is excluded.
-  if (options_.miss_interpolation()) {
-    std::vector<size_t> H;
-    std::vector<double> alpha;
-    for (size_t i = 0; i < n; ++i) {
-      if (f.kind[i] == RayField::kHit) continue;
-      InterpolationWeights(f.u[i], hit_dirs, options_.gamma(), options_.tau_interp(), &H, &alpha);
-      if (H.empty()) continue;
-      double t0 = 0;
-      for (size_t k = 0; k < H.size(); ++k) t0 += alpha[k] * f.t0[hits[H[k]]];
-      f.t0[i] = t0;
-      f.kind[i] = RayField::kInterpolated;
-      ++f.num_interpolated;
-    }
+// Miss-ray anchors: the cosine-weighted interpolation of nearby hit depths (A.7 to A.9),
+// t0_i = sum_{j in H_i} alpha_ij t0_j; a miss without a hit neighbour (H_i empty) stays
+// excluded.
+void InterpolateMisses(const config::RayGpisOptions& options, const std::vector<size_t>& hits,
+                       RayField* f) {
+  std::vector<Eigen::Vector3d> hit_dirs;
+  hit_dirs.reserve(hits.size());
+  for (size_t i : hits) hit_dirs.push_back(f->u[i]);
+  std::vector<size_t> H;
+  std::vector<double> alpha;
+  for (size_t i = 0; i < f->u.size(); ++i) {
+    if (f->kind[i] == RayField::kHit) continue;
+    InterpolationWeights(f->u[i], hit_dirs, options.gamma(), options.tau_interp(), &H, &alpha);
+    if (H.empty()) continue;
+    double t0 = 0;
+    for (size_t k = 0; k < H.size(); ++k) t0 += alpha[k] * f->t0[hits[H[k]]];  // (A.9)
+    f->t0[i] = t0;
+    f->kind[i] = RayField::kInterpolated;
+    ++f->num_interpolated;
   }
-  f.rays_ms = MsSince(clock);
-  if (hits.empty()) return f;
+}
 
-  // --- The GP on the hit anchors and its variance integrated over each receptive field
-  // (equations 3, 4, A.14).
-  clock = std::chrono::steady_clock::now();
+// The implicit-surface GP on the hit anchors x_i = c + t0_i r u_i (A.6, A.10 to A.14), with a
+// kernel that covers every anchor and receptive-field sample: all lie within
+// (t0 + delta_t) r of c.
+void FitSurfaceGp(const config::RayGpisOptions& options, const std::vector<size_t>& hits,
+                  const RayField& f, ImplicitSurfaceGp* gp) {
   std::vector<Eigen::Vector3d> X;
   X.reserve(hits.size());
   for (size_t i : hits) X.push_back(f.Anchor(i));
-  double t_far = 0;  // every anchor and field sample lies within (t0 + delta_t) r of c
-  for (size_t i = 0; i < n; ++i) {
+  double t_far = 0;
+  for (size_t i = 0; i < f.u.size(); ++i) {
     if (f.kind[i] != RayField::kExcluded) t_far = std::max(t_far, f.t0[i]);
   }
-  const double rf_dt = options_.receptive_field() ? options_.delta_t() : 0.0;
-  const GpKernel kernel(options_.gp(), f.r_m, 2.0 * (t_far + rf_dt) * f.r_m);
-  ImplicitSurfaceGp gp(options_.gp());
-  gp.Fit(X, kernel);
+  const double rf_dt = options.receptive_field() ? options.delta_t() : 0.0;
+  const GpKernel kernel(options.gp(), f.r_m, 2.0 * (t_far + rf_dt) * f.r_m);
+  gp->Fit(X, kernel);
+}
 
-  std::vector<Eigen::Matrix3Xd> fields(n);  // kept for the novelty below
+// U(u) for every candidate: the GP variance integrated over the receptive field V(u)
+// (equation 3), U(u) = integral over V(u) of sigma^2(x) dx (equation 4, here in units of r^3:
+// dx / r^3); without the
+// receptive field (ablation), the point-wise variance at the anchor. The field's samples go
+// into `fields` (the anchor alone in the ablation), kept for the novelty and the second pass.
+void ReceptiveFieldUncertainty(const config::RayGpisOptions& options, const ImplicitSurfaceGp& gp,
+                               RayField* f, std::vector<Eigen::Matrix3Xd>* fields) {
   std::vector<double> w;
   Eigen::VectorXd var;
-  for (size_t i = 0; i < n; ++i) {
-    if (f.kind[i] == RayField::kExcluded) continue;
-    const Eigen::Vector3d x0 = f.Anchor(i);
-    if (options_.receptive_field()) {
-      ReceptiveField(options_, f.c, f.r_m, f.u[i], f.t0[i], &fields[i], &w);
-      gp.Variances(x0, fields[i], &var);
-      f.U[i] = 0;
-      for (Eigen::Index s = 0; s < var.size(); ++s) f.U[i] += w[static_cast<size_t>(s)] * var[s];
-    } else {  // ablation: the point-wise variance at the anchor
-      fields[i] = x0;
-      gp.Variances(x0, fields[i], &var);
-      f.U[i] = var[0];
+  for (size_t i = 0; i < f->u.size(); ++i) {
+    if (f->kind[i] == RayField::kExcluded) continue;
+    const Eigen::Vector3d x0 = f->Anchor(i);
+    Eigen::Matrix3Xd& field = (*fields)[i];
+    if (options.receptive_field()) {
+      ReceptiveField(options, f->c, f->r_m, f->u[i], f->t0[i], &field, &w);
+      gp.Variances(x0, field, &var);
+      f->U[i] = IntegrateVariance(w, var);
+    } else {
+      field = x0;
+      gp.Variances(x0, field, &var);
+      f->U[i] = var[0];
     }
   }
-  f.gp_ms = MsSince(clock);
+}
 
-  // --- Novelty (equation 5) and the next-best view (equation 6).
-  clock = std::chrono::steady_clock::now();
-  const double scale = options_.beta() * f.d1nn_m;
+// The novelty eta(u) = 1 - exp(-(d_nn / (beta d1nn))^2) (equation 5), d_nn the mean 1-NN
+// distance from the receptive field's samples to P_t; 1 without novelty (ablation).
+void Novelty(const config::RayGpisOptions& options, const PointIndex& index,
+             const std::vector<Eigen::Matrix3Xd>& fields, RayField* f) {
+  const double scale = options.beta() * f->d1nn_m;
   // Beyond 6 beta d1nn, eta = 1 - exp(-36) = 1 in double precision.
   const double saturated_m = 6.0 * scale;
-  double best_score = -1;
-  for (size_t i = 0; i < n; ++i) {
-    if (f.kind[i] == RayField::kExcluded) continue;
-    if (options_.novelty()) {
-      // Mean 1-NN distance from the field's samples to P_t. Distance to P_t is 1-Lipschitz:
-      // every sample is within `spread` of the anchor, so one query at the anchor bounds them
-      // all, and where that bound saturates eta the samples need no queries of their own.
-      const Eigen::Vector3d x0 = f.Anchor(i);
-      double spread = 0;
-      for (Eigen::Index s = 0; s < fields[i].cols(); ++s) {
-        spread = std::max(spread, (fields[i].col(s) - x0).norm());
-      }
-      const double d0 = index.NearestDistanceCapped(x0.cast<float>(),
-                                                    static_cast<float>(saturated_m + spread));
-      double d_nn = 0;
-      if (d0 >= saturated_m + spread) {
-        d_nn = saturated_m;
-      } else {
-        const auto cap = static_cast<float>(d0 + spread + 1e-4);  // never binds
-        for (Eigen::Index s = 0; s < fields[i].cols(); ++s) {
-          d_nn += index.NearestDistanceCapped(fields[i].col(s).cast<float>(), cap);
-        }
-        d_nn /= static_cast<double>(fields[i].cols());
-      }
-      const double z = scale > 0 ? d_nn / scale : std::numeric_limits<double>::infinity();
-      f.eta[i] = d_nn > 0 ? 1.0 - std::exp(-z * z) : 0.0;
-    } else {
-      f.eta[i] = 1.0;
+  for (size_t i = 0; i < f->u.size(); ++i) {
+    if (f->kind[i] == RayField::kExcluded) continue;
+    if (!options.novelty()) {
+      f->eta[i] = 1.0;
+      continue;
     }
+    // Distance to P_t is 1-Lipschitz: every sample is within `spread` of the anchor, so one
+    // query at the anchor bounds them all, and where that bound saturates eta the samples
+    // need no queries of their own.
+    const Eigen::Matrix3Xd& field = fields[i];
+    const Eigen::Vector3d x0 = f->Anchor(i);
+    double spread = 0;
+    for (Eigen::Index s = 0; s < field.cols(); ++s) {
+      spread = std::max(spread, (field.col(s) - x0).norm());
+    }
+    const double d0 =
+        index.NearestDistanceCapped(x0.cast<float>(), static_cast<float>(saturated_m + spread));
+    double d_nn = 0;
+    if (d0 >= saturated_m + spread) {
+      d_nn = saturated_m;
+    } else {
+      const auto cap = static_cast<float>(d0 + spread + 1e-4);  // never binds
+      for (Eigen::Index s = 0; s < field.cols(); ++s) {
+        d_nn += index.NearestDistanceCapped(field.col(s).cast<float>(), cap);
+      }
+      d_nn /= static_cast<double>(field.cols());
+    }
+    const double z = scale > 0 ? d_nn / scale : std::numeric_limits<double>::infinity();
+    f->eta[i] = d_nn > 0 ? 1.0 - std::exp(-z * z) : 0.0;
   }
-  f.scoring_ms = MsSince(clock);
+}
 
-  // --- A second pass over the best candidates (refine_candidates), then u* (equation 6).
-  clock = std::chrono::steady_clock::now();
+// The next-best view u* = argmax_u U(u) eta(u) (equation 6); -1 without a candidate. With the
+// LOCAL solver and refine_candidates > 0 (ours), the best candidates by U eta are scored
+// again with a GP on refine_anchors anchors first, and u* is chosen among them alone: refined
+// scores are lower than first-pass ones (more anchors, less variance). Ties: the lowest index.
+int SelectNextBestView(const config::RayGpisOptions& options, const ImplicitSurfaceGp& gp,
+                       std::vector<Eigen::Matrix3Xd>* fields, RayField* f) {
   std::vector<size_t> order;
-  for (size_t i = 0; i < n; ++i) {
-    if (f.kind[i] != RayField::kExcluded) order.push_back(i);
+  for (size_t i = 0; i < f->u.size(); ++i) {
+    if (f->kind[i] != RayField::kExcluded) order.push_back(i);
   }
-  const size_t K = std::min(order.size(), static_cast<size_t>(options_.refine_candidates()));
-  if (K > 0 && options_.gp().solver() != config::GpOptions::DENSE) {
+  const size_t K = std::min(order.size(), static_cast<size_t>(options.refine_candidates()));
+  const bool refine = K > 0 && options.gp().solver() != config::GpOptions::DENSE;
+  std::vector<size_t> pool;
+  if (refine) {
     std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(K), order.end(),
-                      [&f](size_t a, size_t b) { return f.Score(a) > f.Score(b); });
+                      [f](size_t a, size_t b) { return f->Score(a) > f->Score(b); });
+    std::vector<double> w;
+    Eigen::VectorXd var;
     for (size_t k = 0; k < K; ++k) {
       const size_t i = order[k];
-      gp.Variances(f.Anchor(i), fields[i], &var, options_.refine_anchors());
-      if (options_.receptive_field()) {
-        ReceptiveField(options_, f.c, f.r_m, f.u[i], f.t0[i], &fields[i], &w);  // weights
-        f.U[i] = 0;
-        for (Eigen::Index s = 0; s < var.size(); ++s) f.U[i] += w[static_cast<size_t>(s)] * var[s];
+      Eigen::Matrix3Xd& field = (*fields)[i];
+      gp.Variances(f->Anchor(i), field, &var, options.refine_anchors());
+      if (options.receptive_field()) {
+        ReceptiveField(options, f->c, f->r_m, f->u[i], f->t0[i], &field, &w);  // weights
+        f->U[i] = IntegrateVariance(w, var);
       } else {
-        f.U[i] = var[0];
+        f->U[i] = var[0];
       }
     }
-  }
-  // Refined scores are lower than first-pass ones (more anchors, less variance), so u* is
-  // chosen among the refined candidates alone; without a second pass, among all.
-  std::vector<size_t> pool;
-  if (K > 0 && options_.gp().solver() != config::GpOptions::DENSE) {
     pool.assign(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(K));
     std::sort(pool.begin(), pool.end());
   } else {
     pool = order;
   }
+  int best = -1;
+  double best_score = -1;
   for (size_t i : pool) {
-    if (f.Score(i) > best_score) {  // ties: the lowest index
-      best_score = f.Score(i);
-      f.best = static_cast<int>(i);
+    if (f->Score(i) > best_score) {
+      best_score = f->Score(i);
+      best = static_cast<int>(i);
     }
   }
+  return best;
+}
+
+}  // namespace
+
+RayGpis::RayGpis(const config::RayGpisOptions& options)
+    : options_(options),
+      directions_(FibonacciDirections(options.num_directions())),
+      grid_(directions_) {}
+
+RayField RayGpis::Compute(const std::vector<Eigen::Vector3f>& points_O) const {
+  using Clock = std::chrono::steady_clock;
+  RayField f = EmptyField(directions_);
+  if (points_O.empty()) return f;
+
+  auto clock = Clock::now();
+  const PointIndex index(&points_O);
+  RayFrame(options_, points_O, index, &f);
+  f.index_ms = MsSince(clock);
+  if (!(f.r_m > 0)) return f;
+
+  clock = Clock::now();
+  const std::vector<size_t> hits = FirstHits(options_, grid_, points_O, &f);
+  if (options_.miss_interpolation()) InterpolateMisses(options_, hits, &f);
+  f.rays_ms = MsSince(clock);
+  if (hits.empty()) return f;
+
+  clock = Clock::now();
+  ImplicitSurfaceGp gp(options_.gp());
+  FitSurfaceGp(options_, hits, f, &gp);
+  std::vector<Eigen::Matrix3Xd> fields(directions_.size());
+  ReceptiveFieldUncertainty(options_, gp, &f, &fields);
+  f.gp_ms = MsSince(clock);
+
+  clock = Clock::now();
+  Novelty(options_, index, fields, &f);
+  f.scoring_ms = MsSince(clock);
+
+  clock = Clock::now();  // the second pass is GP time
+  f.best = SelectNextBestView(options_, gp, &fields, &f);
   f.gp_ms += MsSince(clock);
   return f;
 }

@@ -4,14 +4,10 @@
 #include <chrono>
 #include <cmath>
 
+#include "common/geometry/angles.h"
 #include "services/planner/core/nbv_to_action.h"
 
 namespace aurora::planner {
-namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-}  // namespace
 
 RayGpisStrategy::RayGpisStrategy(std::string name, const config::RayGpisOptions& options)
     : name_(std::move(name)), ray_gpis_(options) {}
@@ -50,10 +46,9 @@ Decision RayGpisStrategy::Plan(const PlanningInput& input) {
   size_t best = m.best;
   for (size_t a = 0; a < kActions.size(); ++a) d.scores[a] = static_cast<float>(m.scores[a]);
   if (options.action_score() == config::RayGpisOptions::SWEEP) {
-    const auto sweep = SweepScores(f.u, score, input.X_WO.linear(), m.v_W,
-                                   input.segment_rotation_rad,
-                                   options.sweep_view_half_angle_deg() * kPi / 180.0,
-                                   options.sweep_steps());
+    const auto sweep =
+        SweepScores(f.u, score, input.X_WO.linear(), m.v_W, input.segment_rotation_rad,
+                    geometry::DegToRad(options.sweep_view_half_angle_deg()), options.sweep_steps());
     const auto top = std::max_element(sweep.begin(), sweep.end());
     if (*top > 0) {  // nothing to sweep into view: keep the paper's choice
       best = static_cast<size_t>(top - sweep.begin());

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/geometry/angles.h"
+
 namespace aurora::tracker {
 namespace {
 
@@ -44,7 +46,7 @@ KeyframeDecision KeyframeFilter::Observe(const Eigen::Isometry3d& X_CO, int visi
     const double cos_theta = std::clamp((dT.rotation().trace() - 1.0) / 2.0, -1.0, 1.0);
     d.delta_theta_rad = std::acos(cos_theta);
     d.delta_p_m = dT.translation().norm();
-    const double motion = std::max(d.delta_theta_rad / (options_.tau_r_deg() * M_PI / 180.0),
+    const double motion = std::max(d.delta_theta_rad / geometry::DegToRad(options_.tau_r_deg()),
                                    d.delta_p_m / options_.tau_t_m());
     // (A rotation of exactly tau_R must pass despite rounding in acos.)
     d.is_keyframe = visible && d.pose_update <= options_.tau_e() && motion >= 1.0 - 1e-9;

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <random>
 
+#include "common/geometry/angles.h"
 
 namespace aurora::tracker {
 
@@ -14,7 +15,7 @@ PoseSourceKind TruePoseSource::kind() const { return PoseSourceKind::kTrue; }
 NoisyTruePoseSource::NoisyTruePoseSource(const config::PoseNoiseOptions& options) {
   std::mt19937_64 rng(options.seed());
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const double sigma_axis[2] = {options.rotation_sigma_deg() * M_PI / 180.0 / std::sqrt(3.0),
+  const double sigma_axis[2] = {geometry::DegToRad(options.rotation_sigma_deg()) / std::sqrt(3.0),
                                 options.translation_sigma_mm() / 1000.0 / std::sqrt(3.0)};
   const double omega0 = 1.0 / options.correlation_time_s();
   for (int c = 0; c < 6; ++c) {
@@ -22,7 +23,7 @@ NoisyTruePoseSource::NoisyTruePoseSource(const config::PoseNoiseOptions& options
       // kTerms sinusoids of rms A / sqrt(2) each: A = sigma sqrt(2 / kTerms).
       t.amplitude = sigma_axis[c / 3] * std::sqrt(2.0 / kTerms);
       t.omega_rad_s = omega0 * (0.5 + unit(rng));
-      t.phase_rad = 2 * M_PI * unit(rng);
+      t.phase_rad = geometry::kTwoPi * unit(rng);
     }
   }
 }
