@@ -3,12 +3,15 @@
 #include <cmath>
 #include <memory>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "common/config/config_loader.h"
 #include "common/config/rig_calibration.h"
+#include "common/geometry/angles.h"
 #include "services/planner/core/occupancy_grid.h"
 #include "services/planner/core/pb_nbv.h"
 #include "services/planner/core/predicted_views.h"
@@ -19,7 +22,8 @@
 namespace aurora::planner {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using geometry::kPi;
+
 constexpr double kRadius_m = 0.04;
 constexpr size_t kNegX = 0, kNegY = 1, kPosZ = 2;  // indices into kActions
 
@@ -143,7 +147,7 @@ TEST_F(BaselineStrategiesTest,
        GridMarksPointsOccupiedWhatTheCameraSawThroughFreeAndTheBackUnknown) {
   HalfObservedSphere();
   const OccupancyGrid grid(input_.points_O, input_.view_dirs_O,
-                           CurrentCamera_O(input_).translation(), OccupancyGridOptions{});
+                           CurrentCamera_O(input_).translation(), config::OccupancyGridOptions{});
   EXPECT_EQ(grid.n(), 64);
   using Cell = OccupancyGrid::Cell;
   EXPECT_EQ(grid.at(grid.CellOf(input_.points_O[0].cast<double>())), Cell::kOccupied);
@@ -159,7 +163,7 @@ TEST_F(BaselineStrategiesTest,
   // and a recorded copy of it is not kept twice.
   EXPECT_EQ(grid.carving_cameras_O().size(), 1u);
   const OccupancyGrid tracked(input_.points_O, input_.view_dirs_O,
-                              CurrentCamera_O(input_).translation(), OccupancyGridOptions{},
+                              CurrentCamera_O(input_).translation(), config::OccupancyGridOptions{},
                               {CurrentCamera_O(input_).translation(), Eigen::Vector3d(0, 0.6, 0)});
   EXPECT_EQ(tracked.carving_cameras_O().size(), 2u);
   EXPECT_EQ(tracked.at(tracked.CellOf(-1.5 * kRadius_m * towards_camera)), Cell::kFree);
@@ -193,11 +197,11 @@ TEST_F(BaselineStrategiesTest, RandomIsDeterministicPerSeedAndCoversEveryAction)
 TEST_F(BaselineStrategiesTest, VolumetricIgPrefersTurningTheUnseenSideToTheCamera) {
   HalfObservedSphere();
   ExpectBackRevealingActionsWin(VolumetricIgStrategy().Plan(input_), "segment sweep", 3);
-  VolumetricIgOptions end_view_only;
-  end_view_only.views_per_segment = 1;
+  config::VolumetricIgOptions end_view_only;
+  end_view_only.set_views_per_segment(1);
   ExpectBackRevealingActionsWin(VolumetricIgStrategy(end_view_only).Plan(input_), "end view", 3);
-  VolumetricIgOptions rear_side;
-  rear_side.rear_side_weight = 0.5;
+  config::VolumetricIgOptions rear_side;
+  rear_side.set_rear_side_weight(0.5);
   // Rear-side cells reward looking at the seen face too (the unknown inside lies behind it).
   ExpectBackRevealingActionsWin(VolumetricIgStrategy(rear_side).Plan(input_), "rear side", 1.3f);
 }
@@ -205,8 +209,8 @@ TEST_F(BaselineStrategiesTest, VolumetricIgPrefersTurningTheUnseenSideToTheCamer
 TEST_F(BaselineStrategiesTest, PbNbvPrefersTurningTheUnseenSideToTheCamera) {
   HalfObservedSphere();
   ExpectBackRevealingActionsWin(PbNbvStrategy().Plan(input_), "segment sweep", 1.8f);
-  PbNbvOptions end_view_only;
-  end_view_only.views_per_segment = 1;
+  config::PbNbvOptions end_view_only;
+  end_view_only.set_views_per_segment(1);
   ExpectBackRevealingActionsWin(PbNbvStrategy(end_view_only).Plan(input_), "end view", 1.4f);
 }
 
@@ -251,6 +255,60 @@ TEST_F(BaselineStrategiesTest, EveryNameMakesItsStrategyAndViewDirsMayBeMissing)
   EXPECT_EQ(with.action, without.action);
   for (size_t i = 0; i < kActions.size(); ++i) {
     EXPECT_NEAR(with.scores[i], without.scores[i], 0.01 * with.scores[i] + 1) << i;
+  }
+}
+
+TEST_F(BaselineStrategiesTest, TheBaselinesOptionsComeFromThePlannerConfig) {
+  // The defaults the strategies had as C++ structs, now in planner_options.proto.
+  const config::VolumetricIgOptions vig;
+  EXPECT_EQ(vig.rays_per_side(), 64);
+  EXPECT_EQ(vig.views_per_segment(), 3);
+  EXPECT_EQ(vig.rear_side_weight(), 0.0);
+  const config::PbNbvOptions pb;
+  EXPECT_EQ(pb.cluster_cells(), 4);
+  EXPECT_EQ(pb.image_px(), 64);
+  EXPECT_EQ(pb.ellipse_sigma(), 2.0);
+  EXPECT_EQ(pb.views_per_segment(), 3);
+  const config::OccupancyGridOptions grid;
+  EXPECT_EQ(grid.cells_per_side(), 64);
+  EXPECT_EQ(grid.padding(), 0.5);
+  EXPECT_EQ(grid.min_side_m(), 0.02);
+  EXPECT_EQ(grid.carving_direction_bins(), 64);
+  EXPECT_EQ(grid.max_carving_views(), 24);
+  EXPECT_EQ(grid.min_carving_share(), 0.005);
+
+  // MakeStrategy hands each baseline its block of PlannerOptions.
+  config::PlannerOptions options;
+  config::ParseConfigText(
+      "strategy: \"volumetric-ig\" budget_s: 30 segment_duration_s: 6\n"
+      "volumetric_ig { views_per_segment: 1 grid { cells_per_side: 32 } }\n"
+      "pb_nbv { views_per_segment: 1 image_px: 48 }\n",
+      "planner", &options);
+  HalfObservedSphere();
+  const Decision vig_configured = MakeStrategy("volumetric-ig", options)->Plan(input_);
+  const Decision vig_direct = VolumetricIgStrategy(options.volumetric_ig()).Plan(input_);
+  const Decision vig_default = VolumetricIgStrategy().Plan(input_);
+  const Decision pb_configured = MakeStrategy("pb-nbv", options)->Plan(input_);
+  const Decision pb_direct = PbNbvStrategy(options.pb_nbv()).Plan(input_);
+  const Decision pb_default = PbNbvStrategy().Plan(input_);
+  EXPECT_EQ(vig_configured.scores, vig_direct.scores);
+  EXPECT_NE(vig_configured.scores, vig_default.scores);
+  EXPECT_EQ(pb_configured.scores, pb_direct.scores);
+  EXPECT_NE(pb_configured.scores, pb_default.scores);
+}
+
+TEST_F(BaselineStrategiesTest, EveryListedNameMakesItsStrategyAndNoOtherDoes) {
+  const std::vector<std::string> names = StrategyNames();
+  ASSERT_EQ(names.size(), 12u);
+  EXPECT_EQ(std::set<std::string>(names.begin(), names.end()).size(), names.size());
+  for (const std::string& name : names) EXPECT_EQ(MakeStrategy(name)->name(), name);
+  try {
+    MakeStrategy("ray-gpis-no-everything");
+    ADD_FAILURE() << "an unknown name made a strategy";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("'ray-gpis-no-everything'"), std::string::npos) << what;
+    for (const std::string& name : names) EXPECT_NE(what.find(name), std::string::npos) << name;
   }
 }
 

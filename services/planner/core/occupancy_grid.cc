@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/geometry/angles.h"
 #include "services/planner/core/predicted_views.h"
 
 namespace aurora::planner {
@@ -12,7 +13,7 @@ namespace {
 
 // Near-uniform unit directions (a Fibonacci lattice).
 std::vector<Eigen::Vector3d> Directions(int count) {
-  constexpr double kGolden = 3.14159265358979323846 * 2.7639320225002102;  // pi (3 - sqrt 5)
+  constexpr double kGolden = geometry::kPi * 2.7639320225002102;  // pi (3 - sqrt 5)
   std::vector<Eigen::Vector3d> out;
   for (int i = 0; i < count; ++i) {
     const double z = 1.0 - 2.0 * (i + 0.5) / count;
@@ -27,8 +28,10 @@ std::vector<Eigen::Vector3d> Directions(int count) {
 // by direction and the fullest bins kept, each as its mean centre.
 std::vector<Eigen::Vector3d> PastCameras_O(const std::vector<Eigen::Vector3f>& points_O,
                                            const std::vector<Eigen::Vector3f>& view_dirs_O,
-                                           double distance_m, const OccupancyGridOptions& options) {
-  const std::vector<Eigen::Vector3d> bins = Directions(std::max(1, options.carving_direction_bins));
+                                           double distance_m,
+                                           const config::OccupancyGridOptions& options) {
+  const std::vector<Eigen::Vector3d> bins =
+      Directions(std::max(1, options.carving_direction_bins()));
   std::vector<Eigen::Vector3d> sum(bins.size(), Eigen::Vector3d::Zero());
   std::vector<int> count(bins.size(), 0);
   for (size_t i = 0; i < points_O.size(); ++i) {
@@ -48,10 +51,10 @@ std::vector<Eigen::Vector3d> PastCameras_O(const std::vector<Eigen::Vector3f>& p
   for (size_t k = 0; k < order.size(); ++k) order[k] = k;
   std::stable_sort(order.begin(), order.end(),
                    [&](size_t a, size_t b) { return count[a] > count[b]; });
-  const double min_count = std::max(1.0, options.min_carving_share * points_O.size());
+  const double min_count = std::max(1.0, options.min_carving_share() * points_O.size());
   std::vector<Eigen::Vector3d> out;
   for (size_t k : order) {
-    if (static_cast<int>(out.size()) >= options.max_carving_views || count[k] < min_count) break;
+    if (static_cast<int>(out.size()) >= options.max_carving_views() || count[k] < min_count) break;
     out.push_back(distance_m * sum[k].normalized());
   }
   return out;
@@ -61,9 +64,10 @@ std::vector<Eigen::Vector3d> PastCameras_O(const std::vector<Eigen::Vector3f>& p
 
 OccupancyGrid::OccupancyGrid(const std::vector<Eigen::Vector3f>& points_O,
                              const std::vector<Eigen::Vector3f>& view_dirs_O,
-                             const Eigen::Vector3d& camera_O, const OccupancyGridOptions& options,
+                             const Eigen::Vector3d& camera_O,
+                             const config::OccupancyGridOptions& options,
                              const std::vector<Eigen::Vector3d>& recorded_cameras_O)
-    : n_(std::max(2, options.cells_per_side)) {
+    : n_(std::max(2, options.cells_per_side())) {
   assert(!points_O.empty());
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector3d hi = -lo;
@@ -72,7 +76,7 @@ OccupancyGrid::OccupancyGrid(const std::vector<Eigen::Vector3f>& points_O,
     hi = hi.cwiseMax(p.cast<double>());
   }
   const double side =
-      std::max(options.min_side_m, (1.0 + 2.0 * options.padding) * (hi - lo).maxCoeff());
+      std::max(options.min_side_m(), (1.0 + 2.0 * options.padding()) * (hi - lo).maxCoeff());
   h_ = side / n_;
   min_O_ = 0.5 * (lo + hi) - Eigen::Vector3d::Constant(0.5 * side);
   cells_.assign(static_cast<size_t>(n_) * n_ * n_, Cell::kUnknown);

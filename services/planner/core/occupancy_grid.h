@@ -9,23 +9,9 @@
 
 #include <Eigen/Core>
 
-namespace aurora::planner {
+#include "services/planner/proto/planner_options.pb.h"
 
-struct OccupancyGridOptions {
-  int cells_per_side = 64;  // the grid is cells_per_side³ cubic cells
-  // The grid is a cube about the centre of the cloud's bounding box, its side (1 + 2 padding)
-  // times the box's largest extent: the unseen side of an object lies outside the box of
-  // what has been seen (a hemisphere's box holds half the sphere), so the padding is wide.
-  double padding = 0.5;
-  double min_side_m = 0.02;
-  // Space carving from the cameras that saw the cloud (see OccupancyGrid): their centres are
-  // recovered from the view directions, binned into this many directions about O's origin,
-  // and at most max_carving_views of the fullest bins (each holding at least
-  // min_carving_share of the points) carve, beside the camera now.
-  int carving_direction_bins = 64;
-  int max_carving_views = 24;
-  double min_carving_share = 0.005;
-};
+namespace aurora::planner {
 
 // A ternary occupancy grid in the object frame O, built from the fused cloud: a cell is
 // occupied where a point of P_t falls, free where the cameras that saw the cloud looked
@@ -57,7 +43,7 @@ class OccupancyGrid {
   // @pre !points_O.empty()
   OccupancyGrid(const std::vector<Eigen::Vector3f>& points_O,
                 const std::vector<Eigen::Vector3f>& view_dirs_O, const Eigen::Vector3d& camera_O,
-                const OccupancyGridOptions& options,
+                const config::OccupancyGridOptions& options,
                 const std::vector<Eigen::Vector3d>& recorded_cameras_O = {});
 
   int n() const { return n_; }

@@ -133,7 +133,7 @@ void ScoreView(const std::vector<Ellipsoid>& ellipsoids, const VirtualView& view
 
 }  // namespace
 
-PbNbvStrategy::PbNbvStrategy(const PbNbvOptions& options) : options_(options) {}
+PbNbvStrategy::PbNbvStrategy(const config::PbNbvOptions& options) : options_(options) {}
 
 Decision PbNbvStrategy::Plan(const PlanningInput& input) {
   Decision d;
@@ -144,21 +144,22 @@ Decision PbNbvStrategy::Plan(const PlanningInput& input) {
   }
   const double t0 = clock::MonotonicSeconds();
   const OccupancyGrid grid(input.points_O, input.view_dirs_O, CurrentCamera_O(input).translation(),
-                           options_.grid, track_.centres_O());
-  const std::vector<Ellipsoid> ellipsoids = ClusterCells(grid, std::max(1, options_.cluster_cells));
+                           options_.grid(), track_.centres_O());
+  const std::vector<Ellipsoid> ellipsoids =
+      ClusterCells(grid, std::max(1, options_.cluster_cells()));
   const double t_map = clock::MonotonicSeconds();
   d.gp_update_ms = static_cast<float>(1e3 * (t_map - t0));  // the map update (grid and clusters)
 
-  const int image_px = std::max(1, options_.image_px);
+  const int image_px = std::max(1, options_.image_px());
   std::vector<Eigen::Vector3d> nbv_dirs_O(kActions.size(), Eigen::Vector3d::Zero());
   for (size_t a = 0; a < kActions.size(); ++a) {
     std::vector<double> area(ellipsoids.size(), 0.0);
     const std::vector<Eigen::Isometry3d> views =
-        PredictedCameraPoses_O(input, kActions[a], std::max(1, options_.views_per_segment));
+        PredictedCameraPoses_O(input, kActions[a], std::max(1, options_.views_per_segment()));
     for (const Eigen::Isometry3d& X_OC : views) {
       const VirtualView view(X_OC.translation(), grid.centre_O(), grid.bounding_radius_m(),
                              X_OC.linear().col(1));
-      ScoreView(ellipsoids, view, image_px, options_.ellipse_sigma, &area);
+      ScoreView(ellipsoids, view, image_px, options_.ellipse_sigma(), &area);
     }
     double score = 0;
     for (double x : area) score += x;

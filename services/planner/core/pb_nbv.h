@@ -8,15 +8,6 @@
 
 namespace aurora::planner {
 
-struct PbNbvOptions {
-  OccupancyGridOptions grid;
-  int cluster_cells = 4;     // a cluster is the cells of one cluster_cells³ block of the grid
-  int image_px = 64;         // the virtual image is image_px² pixels
-  double ellipse_sigma = 2;  // an ellipsoid covers its cluster out to this Mahalanobis radius
-  // Views sampled along each segment, as VolumetricIgOptions::views_per_segment.
-  int views_per_segment = 3;
-};
-
 // Projection-based NBV (PB-NBV, Jia et al., RA-L 2025), adapted to a fixed camera and an
 // object turned in the hand.
 //
@@ -41,14 +32,15 @@ struct PbNbvOptions {
 // in volumetric-ig). Units: pixels of the virtual image.
 // The action with the largest score is chosen; without a cloud (the first step): +z, all
 // scores 0. Diagnostics as volumetric-ig (gp_update_ms: grid and clusters).
+// Options: config::PbNbvOptions (PlannerOptions.pb_nbv in a config).
 class PbNbvStrategy : public Strategy {
  public:
-  explicit PbNbvStrategy(const PbNbvOptions& options = {});
+  explicit PbNbvStrategy(const config::PbNbvOptions& options = {});
   const std::string& name() const override { return name_; }
   Decision Plan(const PlanningInput& input) override;
 
  private:
-  const PbNbvOptions options_;
+  const config::PbNbvOptions options_;
   CameraTrack track_;  // the cameras that saw the cloud this episode (space carving)
   std::string name_ = "pb-nbv";
 };

@@ -1,6 +1,8 @@
 #include "services/planner/core/strategy.h"
 
+#include <functional>
 #include <stdexcept>
+#include <utility>
 
 #include "services/planner/core/pb_nbv.h"
 #include "services/planner/core/random_strategy.h"
@@ -19,35 +21,73 @@ Decision ScheduleStrategy::Plan(const PlanningInput& input) {
   return d;
 }
 
+namespace {
+
+using Factory = std::function<std::unique_ptr<Strategy>(const std::string& name,
+                                                        const config::PlannerOptions& options)>;
+
+std::unique_ptr<Strategy> Schedule(const std::string& name, std::vector<sim::Axis> schedule) {
+  return std::make_unique<ScheduleStrategy>(name, std::move(schedule));
+}
+
+// Ray-GPIS and its ablations (Table 2(b)): `ray_gpis` with one switch off.
+Factory RayGpisVariant(void (config::RayGpisOptions::*ablate)(bool)) {
+  return [ablate](const std::string& name, const config::PlannerOptions& options) {
+    config::RayGpisOptions o = options.ray_gpis();
+    if (ablate != nullptr) (o.*ablate)(false);
+    return std::make_unique<RayGpisStrategy>(name, o);
+  };
+}
+
+// Every strategy, by name: the one list that StrategyNames and MakeStrategy read.
+const std::vector<std::pair<std::string, Factory>>& Registry() {
+  using sim::Axis;
+  using config::PlannerOptions;
+  static const auto* registry = new std::vector<std::pair<std::string, Factory>>{
+      {"x", [](const std::string& n, const PlannerOptions&) { return Schedule(n, {Axis::kNegX}); }},
+      {"y", [](const std::string& n, const PlannerOptions&) { return Schedule(n, {Axis::kNegY}); }},
+      {"z", [](const std::string& n, const PlannerOptions&) { return Schedule(n, {Axis::kPosZ}); }},
+      {"fixed",
+       [](const std::string& n, const PlannerOptions&) {
+         return Schedule(n, {Axis::kPosZ, Axis::kNegX, Axis::kNegY, Axis::kPosZ, Axis::kNegX});
+       }},
+      {"random",
+       [](const std::string&, const PlannerOptions&) -> std::unique_ptr<Strategy> {
+         return std::make_unique<RandomStrategy>();
+       }},
+      {"volumetric-ig",
+       [](const std::string&, const PlannerOptions& o) -> std::unique_ptr<Strategy> {
+         return std::make_unique<VolumetricIgStrategy>(o.volumetric_ig());
+       }},
+      {"pb-nbv",
+       [](const std::string&, const PlannerOptions& o) -> std::unique_ptr<Strategy> {
+         return std::make_unique<PbNbvStrategy>(o.pb_nbv());
+       }},
+      {"ray-gpis", RayGpisVariant(nullptr)},
+      {"ray-gpis-no-interp", RayGpisVariant(&config::RayGpisOptions::set_miss_interpolation)},
+      {"ray-gpis-no-rf", RayGpisVariant(&config::RayGpisOptions::set_receptive_field)},
+      {"ray-gpis-no-novelty", RayGpisVariant(&config::RayGpisOptions::set_novelty)},
+      // The oracle's choice is made by the in-process runner's rollouts (eval/rollouts.h),
+      // which replace this placeholder's decision; the planner service refuses it anywhere
+      // else.
+      {"oracle",
+       [](const std::string& n, const PlannerOptions&) { return Schedule(n, {Axis::kPosZ}); }},
+  };
+  return *registry;
+}
+
+}  // namespace
+
 std::vector<std::string> StrategyNames() {
-  return {"x", "y", "z", "fixed", "random", "volumetric-ig", "pb-nbv", "ray-gpis",
-          "ray-gpis-no-interp", "ray-gpis-no-rf", "ray-gpis-no-novelty", "oracle"};
+  std::vector<std::string> names;
+  for (const auto& entry : Registry()) names.push_back(entry.first);
+  return names;
 }
 
 std::unique_ptr<Strategy> MakeStrategy(const std::string& name,
                                        const config::PlannerOptions& options) {
-  using sim::Axis;
-  if (name == "x") return std::make_unique<ScheduleStrategy>(name, std::vector{Axis::kNegX});
-  if (name == "y") return std::make_unique<ScheduleStrategy>(name, std::vector{Axis::kNegY});
-  if (name == "z") return std::make_unique<ScheduleStrategy>(name, std::vector{Axis::kPosZ});
-  // The oracle's choice is made by the in-process runner's rollouts (eval/rollouts.h), which
-  // replace this placeholder's decision; the planner service refuses it anywhere else.
-  if (name == "oracle") return std::make_unique<ScheduleStrategy>(name, std::vector{Axis::kPosZ});
-  if (name == "fixed") {
-    return std::make_unique<ScheduleStrategy>(
-        name, std::vector{Axis::kPosZ, Axis::kNegX, Axis::kNegY, Axis::kPosZ, Axis::kNegX});
-  }
-  if (name == "random") return std::make_unique<RandomStrategy>();
-  if (name == "volumetric-ig") return std::make_unique<VolumetricIgStrategy>();
-  if (name == "pb-nbv") return std::make_unique<PbNbvStrategy>();
-  // Ray-GPIS and its ablations (Table 2(b)).
-  if (name == "ray-gpis" || name == "ray-gpis-no-interp" || name == "ray-gpis-no-rf" ||
-      name == "ray-gpis-no-novelty") {
-    config::RayGpisOptions o = options.ray_gpis();
-    if (name == "ray-gpis-no-interp") o.set_miss_interpolation(false);
-    if (name == "ray-gpis-no-rf") o.set_receptive_field(false);
-    if (name == "ray-gpis-no-novelty") o.set_novelty(false);
-    return std::make_unique<RayGpisStrategy>(name, o);
+  for (const auto& [known_name, make] : Registry()) {
+    if (known_name == name) return make(name, options);
   }
   std::string known;
   for (const std::string& n : StrategyNames()) known += (known.empty() ? "" : ", ") + n;

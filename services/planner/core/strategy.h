@@ -62,11 +62,12 @@ class ScheduleStrategy : public Strategy {
   std::vector<sim::Axis> schedule_;
 };
 
-// The strategies built so far.
+// The strategies built so far, in one registry (strategy.cc) that MakeStrategy reads too.
 std::vector<std::string> StrategyNames();
 
-// The strategy `name`, configured by `options` (ray-gpis reads `ray_gpis`; the default
-// options validate a name without a config). @throws std::invalid_argument naming the
+// The strategy `name`, configured by `options` (ray-gpis and its ablations read `ray_gpis`,
+// volumetric-ig `volumetric_ig`, pb-nbv `pb_nbv`; the default options validate a name
+// without a config). @throws std::invalid_argument naming the
 // strategy and listing those available.
 std::unique_ptr<Strategy> MakeStrategy(const std::string& name,
                                        const config::PlannerOptions& options = {});

@@ -8,7 +8,7 @@
 
 namespace aurora::planner {
 
-VolumetricIgStrategy::VolumetricIgStrategy(const VolumetricIgOptions& options)
+VolumetricIgStrategy::VolumetricIgStrategy(const config::VolumetricIgOptions& options)
     : options_(options) {}
 
 Decision VolumetricIgStrategy::Plan(const PlanningInput& input) {
@@ -20,12 +20,12 @@ Decision VolumetricIgStrategy::Plan(const PlanningInput& input) {
   }
   const double t0 = clock::MonotonicSeconds();
   const OccupancyGrid grid(input.points_O, input.view_dirs_O, CurrentCamera_O(input).translation(),
-                           options_.grid, track_.centres_O());
+                           options_.grid(), track_.centres_O());
   const double t_grid = clock::MonotonicSeconds();
   d.gp_update_ms = static_cast<float>(1e3 * (t_grid - t0));  // the map update (the grid, here)
 
-  const int m = std::max(1, options_.rays_per_side);
-  const auto rear_weight = static_cast<float>(options_.rear_side_weight);
+  const int m = std::max(1, options_.rays_per_side());
+  const auto rear_weight = static_cast<float>(options_.rear_side_weight());
   // Per cell, the weight already credited to the action being scored: a cell counts once.
   std::vector<float> credited(static_cast<size_t>(grid.n()) * grid.n() * grid.n());
   std::vector<Eigen::Vector3d> nbv_dirs_O(kActions.size(), Eigen::Vector3d::Zero());
@@ -33,7 +33,7 @@ Decision VolumetricIgStrategy::Plan(const PlanningInput& input) {
     std::fill(credited.begin(), credited.end(), 0.0f);
     double gain_bits = 0;
     const std::vector<Eigen::Isometry3d> views =
-        PredictedCameraPoses_O(input, kActions[a], std::max(1, options_.views_per_segment));
+        PredictedCameraPoses_O(input, kActions[a], std::max(1, options_.views_per_segment()));
     for (const Eigen::Isometry3d& X_OC : views) {
       const VirtualView view(X_OC.translation(), grid.centre_O(), grid.bounding_radius_m(),
                              X_OC.linear().col(1));

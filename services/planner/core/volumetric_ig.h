@@ -8,20 +8,6 @@
 
 namespace aurora::planner {
 
-struct VolumetricIgOptions {
-  OccupancyGridOptions grid;
-  int rays_per_side = 64;  // rays_per_side² rays per predicted view
-  // Views sampled along each segment (at k / views_per_segment of its rotation, the last at
-  // its end): the camera keeps imaging while the object turns, and with a half turn per
-  // segment the end views of two actions can coincide while their sweeps differ. 1 scores
-  // the end view alone.
-  int views_per_segment = 3;
-  // Rear-side weighting (after Delmerico et al. 2018's "rear side entropy"): unknown cells
-  // met behind the first occupied cell count too, each scaled by this factor. 0: off (rays stop
-  // at the first occupied cell, the plain volumetric gain).
-  double rear_side_weight = 0;
-};
-
 // Volumetric information gain on an occupancy grid (Isler et al. ICRA 2016; Delmerico et
 // al. AURO 2018), adapted to a fixed camera and an object turned in the hand.
 //
@@ -41,14 +27,15 @@ struct VolumetricIgOptions {
 // Diagnostics: gp_update_ms holds the map build, scoring_ms the three actions' ray casting,
 // nbv_dir_O the direction from the grid's centre to the chosen action's last view.
 // The hand is not modelled: what fingers hid is carved as free (OccupancyGrid).
+// Options: config::VolumetricIgOptions (PlannerOptions.volumetric_ig in a config).
 class VolumetricIgStrategy : public Strategy {
  public:
-  explicit VolumetricIgStrategy(const VolumetricIgOptions& options = {});
+  explicit VolumetricIgStrategy(const config::VolumetricIgOptions& options = {});
   const std::string& name() const override { return name_; }
   Decision Plan(const PlanningInput& input) override;
 
  private:
-  const VolumetricIgOptions options_;
+  const config::VolumetricIgOptions options_;
   CameraTrack track_;  // the cameras that saw the cloud this episode (space carving)
   std::string name_ = "volumetric-ig";
 };
