@@ -399,9 +399,7 @@ int SelectNextBestView(const config::RayGpisOptions& options, const ImplicitSurf
     if (f->kind[i] != RayField::kExcluded) order.push_back(i);
   }
   const size_t K = std::min(order.size(), static_cast<size_t>(options.refine_candidates()));
-  const bool refine = K > 0 && options.gp().solver() != config::GpOptions::DENSE;
-  std::vector<size_t> pool;
-  if (refine) {
+  if (K > 0 && options.gp().solver() != config::GpOptions::DENSE) {
     std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(K), order.end(),
                       [f](size_t a, size_t b) { return f->Score(a) > f->Score(b); });
     std::vector<double> w;
@@ -417,14 +415,12 @@ int SelectNextBestView(const config::RayGpisOptions& options, const ImplicitSurf
         f->U[i] = var[0];
       }
     }
-    pool.assign(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(K));
-    std::sort(pool.begin(), pool.end());
-  } else {
-    pool = order;
+    order.resize(K);  // the refined candidates alone, in index order again
+    std::sort(order.begin(), order.end());
   }
   int best = -1;
   double best_score = -1;
-  for (size_t i : pool) {
+  for (size_t i : order) {
     if (f->Score(i) > best_score) {
       best_score = f->Score(i);
       best = static_cast<int>(i);
