@@ -9,6 +9,7 @@
 #include "common/bus/channels.h"
 #include "common/clock/clock.h"
 #include "common/config/config_loader.h"
+#include "common/geometry/angles.h"
 #include "common/wire/axis_wire.h"
 #include "common/wire/pose_wire.h"
 
@@ -72,7 +73,7 @@ PlannerService::PlannerService(const config::PlannerOptions& options,
   }
   input_.seed = options.seed();
   input_.segment_rotation_rad =
-      options.rotation_rate_deg_s() * options.segment_duration_s() * 3.14159265358979323846 / 180.0;
+      options.rotation_rate_deg_s() * options.segment_duration_s() * geometry::kPi / 180.0;
   context_.bus->Subscribe<aurora::hand_state_t>(
       channels::kHandState, [this](const aurora::hand_state_t& s) { OnHandState(s); });
   context_.bus->Subscribe<aurora::object_pose_t>(
