@@ -1,10 +1,13 @@
 #include "services/tracker/tracker_service.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 #include "common/bus/channels.h"
 #include "common/clock/clock.h"
 #include "common/config/config_loader.h"
+#include "common/sim/sim_scene.h"
 #include "common/wire/image_wire.h"
 #include "common/wire/pose_wire.h"
 
@@ -49,6 +52,10 @@ std::string CheckImage(const aurora::image_t& img, const char* name) {
   return "";
 }
 
+// Hand states kept to pair with frames: the camera renders a tick's state, and in real
+// time frames lag the hand by a few of its (100 Hz) states.
+constexpr size_t kHandStatesKept = 64;
+
 }  // namespace
 
 std::string CheckFrame(const aurora::rgbd_frame_t& frame) {
@@ -73,12 +80,91 @@ TrackerService::TrackerService(const config::TrackerOptions& options,
       source_restarts_(context.status->Counter("source_restarts")),
       frames_invalid_(context.status->Counter("frames_invalid")),
       keyframes_resent_(context.status->Counter("keyframes_resent")),
-      keyframe_requests_unanswerable_(context.status->Counter("keyframe_ids_not_in_pool")) {
+      keyframe_requests_unanswerable_(context.status->Counter("keyframe_ids_not_in_pool")),
+      mask_iou_frames_(context.status->Counter("mask_iou_true_frames")),
+      mask_iou_median_permille_(context.status->Counter("mask_iou_true_median_permille")),
+      mask_iou_p5_permille_(context.status->Counter("mask_iou_true_p5_permille")),
+      frames_without_hand_state_(context.status->Counter("frames_without_hand_state")),
+      hand_state_tick_mismatches_(context.status->Counter("hand_state_tick_mismatches")) {
+  mask_iou_median_permille_ = -1;
+  mask_iou_p5_permille_ = -1;
+  if (options_.mask_source() == config::TrackerOptions::SEGMENTATION) {
+    const sim::SimScene scene = sim::LoadSimScene(config::ResolveConfigPath(
+        context.config_path, options_.segmentation().hand_sim_scene_file()));
+    hand_model_ = std::make_unique<sim::HandModel>(scene.object_radius_m);
+    segmentation_ = std::make_unique<Segmentation>(options_.segmentation(), rig_.camera,
+                                                   rig_.X_WC, hand_model_.get());
+    context_.bus->Subscribe<aurora::hand_state_t>(
+        channels::kHandState, [this](const aurora::hand_state_t& s) { OnHandState(s); });
+  }
   context_.bus->Subscribe<aurora::rgbd_frame_t>(
       channels::kRgbd, [this](const aurora::rgbd_frame_t& f) { OnFrame(f); });
   context_.bus->Subscribe<aurora::keyframe_request_t>(
       channels::kKeyframeRequest,
       [this](const aurora::keyframe_request_t& r) { OnKeyframeRequest(r); });
+}
+
+TrackerService::~TrackerService() {
+  if (mask_iou_frames_ > 0) {
+    std::fprintf(stderr,
+                 "[tracker] mask (%s) IoU against the truth over %lld frames: median %.3f, "
+                 "5th percentile %.3f\n",
+                 config::TrackerOptions::MaskSource_Name(options_.mask_source()).c_str(),
+                 static_cast<long long>(mask_iou_frames_), 1e-3 * IoUQuantilePermille(0.5),
+                 1e-3 * IoUQuantilePermille(0.05));
+  }
+}
+
+void TrackerService::OnHandState(const aurora::hand_state_t& state) {
+  HandJoints h;
+  h.utime = state.utime;
+  h.tick = state.tick;
+  for (int j = 0; j < sim::kNumJoints; ++j) h.q[j] = state.joint_position_rad[j];
+  hand_states_.push_back(h);
+  while (hand_states_.size() > kHandStatesKept) hand_states_.pop_front();
+}
+
+sim::JointVector TrackerService::JointsFor(const aurora::rgbd_frame_t& frame) {
+  if (hand_states_.empty()) {
+    // No state heard yet: the fingers are taken to be in the grasp pose.
+    ++frames_without_hand_state_;
+    return hand_model_->HoldJoints();
+  }
+  const HandJoints* best = &hand_states_.back();
+  for (const HandJoints& h : hand_states_) {
+    if (frame.tick >= 0 ? h.tick == frame.tick
+                        : std::abs(h.utime - frame.utime) < std::abs(best->utime - frame.utime)) {
+      best = &h;
+    }
+  }
+  if (frame.tick >= 0 && best->tick != frame.tick) ++hand_state_tick_mismatches_;
+  return best->q;
+}
+
+std::optional<image::Mask8> TrackerService::FrameMask(
+    const aurora::rgbd_frame_t& frame, const std::optional<image::Mask8>& mask_true) {
+  if (options_.mask_source() != config::TrackerOptions::SEGMENTATION) return mask_true;
+  return segmentation_->Segment(wire::DecodeDepth(frame.depth), JointsFor(frame));
+}
+
+void TrackerService::ObserveIoU(double iou) {
+  const auto bin = static_cast<size_t>(std::lround(std::clamp(iou, 0.0, 1.0) * 1000));
+  ++iou_histogram_[bin];
+  ++mask_iou_frames_;
+  mask_iou_median_permille_ = IoUQuantilePermille(0.5);
+  mask_iou_p5_permille_ = IoUQuantilePermille(0.05);
+}
+
+int64_t TrackerService::IoUQuantilePermille(double p) const {
+  if (mask_iou_frames_ == 0) return -1;
+  // The smallest IoU with at least a share p of the frames at or below it.
+  const auto rank = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(p * mask_iou_frames_)));
+  int64_t seen = 0;
+  for (size_t b = 0; b < iou_histogram_.size(); ++b) {
+    seen += iou_histogram_[b];
+    if (seen >= rank) return static_cast<int64_t>(b);
+  }
+  return 1000;
 }
 
 void TrackerService::OnKeyframeRequest(const aurora::keyframe_request_t& request) {
@@ -100,6 +186,8 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
   frames_missing_ = sequence_.missing();
   frames_out_of_order_ = sequence_.out_of_order();
   source_restarts_ = sequence_.restarts();
+  if (segmentation_ && sequence_.restarts() != restarts_seen_) segmentation_->Reset();
+  restarts_seen_ = sequence_.restarts();
 
   const std::string why = CheckFrame(frame);
   if (!why.empty()) {
@@ -115,8 +203,22 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
   pose.keyframe_id = -1;
   pose.X_CO = wire::ToLcm(Eigen::Isometry3d::Identity(), frame.utime);
 
+  pose.mask_iou_true = -1;
+
+  std::optional<image::Mask8> mask_true;
+  if (frame.mask_true.width_px > 0) mask_true = wire::DecodeMask(frame.mask_true);
   std::optional<image::Mask8> mask;
-  if (frame.mask_true.width_px > 0) mask = wire::DecodeMask(frame.mask_true);
+  try {
+    mask = FrameMask(frame, mask_true);
+    if (mask && mask_true) {
+      pose.mask_iou_true = static_cast<float>(MaskIoU(*mask, *mask_true));
+      ObserveIoU(pose.mask_iou_true);
+    }
+  } catch (const image::ImageError& e) {
+    ++frames_invalid_;
+    context_.status->ReportError("frame " + std::to_string(frame.seq) + " refused: " + e.what());
+    return;
+  }
   if (mask) {
     pose.visible_area_px = static_cast<int32_t>(
         std::count_if(mask->data.begin(), mask->data.end(), [](uint8_t m) { return m != 0; }));

@@ -1,8 +1,12 @@
 #pragma once
 
+#include <array>
+#include <deque>
 #include <map>
+#include <memory>
 #include <string>
 
+#include "aurora/hand_state_t.hpp"
 #include "aurora/keyframe_request_t.hpp"
 #include "aurora/keyframe_t.hpp"
 #include "aurora/object_pose_t.hpp"
@@ -13,6 +17,7 @@
 #include "services/tracker/core/frame_sequence_monitor.h"
 #include "services/tracker/core/keyframe_filter.h"
 #include "services/tracker/core/pose_source.h"
+#include "services/tracker/core/segmentation.h"
 #include "services/tracker/proto/tracker_options.pb.h"
 
 namespace aurora::tracker {
@@ -30,8 +35,12 @@ std::string CheckFrame(const aurora::rgbd_frame_t& frame);
 // frames the keyframe rule keeps, a keyframe (pose + masked depth + intrinsics + X_WC) on
 // AURORA_KEYFRAME, published before the pose (in lockstep the pose is the frame's ack).
 // Pose sources: TRUE_POSE (the simulation's truth), TRUE_NOISE (truth with seeded smooth
-// errors); frames without a pose are reported LOST. The mask is the frame's mask_true until
-// segmentation lands with the CAD-free tracker. Frame loss and reordering are counted.
+// errors); frames without a pose are reported LOST. The mask is the frame's mask_true
+// (TRUE_MASK) or the tracker's own segmentation of the depth with the hand removed at the
+// joints of AURORA_HAND_STATE (SEGMENTATION: the state of the frame's lockstep tick, in real
+// time the one nearest in time). Where the frame has a truth mask, every pose carries the
+// IoU of the mask used against it, and the status its median and 5th percentile so far (in
+// thousandths). Frame loss and reordering are counted.
 // Every pose carries the number of keyframes made so far; the last keyframe_pool_size
 // keyframes are kept and sent again when fusion asks (AURORA_KEYFRAME_REQUEST), so a keyframe
 // lost on the bus, sent before fusion listened or before fusion restarted is not lost.
@@ -39,11 +48,28 @@ class TrackerService {
  public:
   TrackerService(const config::TrackerOptions& options, const bus::ServiceContext& context);
 
+  ~TrackerService();
+
   const FrameSequenceMonitor& sequence() const { return sequence_; }
 
  private:
   void OnFrame(const aurora::rgbd_frame_t& frame);
   void OnKeyframeRequest(const aurora::keyframe_request_t& request);
+  void OnHandState(const aurora::hand_state_t& state);
+  // The object's mask for `frame` by the configured source (nullopt: none).
+  std::optional<image::Mask8> FrameMask(const aurora::rgbd_frame_t& frame,
+                                        const std::optional<image::Mask8>& mask_true);
+  // The joints of the hand state that goes with `frame`.
+  sim::JointVector JointsFor(const aurora::rgbd_frame_t& frame);
+  void ObserveIoU(double iou);
+  // IoU at quantile `p` of the frames so far, in thousandths (-1: none).
+  int64_t IoUQuantilePermille(double p) const;
+
+  struct HandJoints {
+    int64_t utime = 0;
+    int64_t tick = -1;
+    sim::JointVector q{};
+  };
 
   const config::TrackerOptions options_;
   bus::ServiceContext context_;
@@ -52,6 +78,11 @@ class TrackerService {
   KeyframeFilter keyframe_filter_;
   FrameSequenceMonitor sequence_;
   std::map<int32_t, aurora::keyframe_t> pool_;  // by keyframe id: the last ones sent
+  std::unique_ptr<sim::HandModel> hand_model_;   // SEGMENTATION only
+  std::unique_ptr<Segmentation> segmentation_;  // SEGMENTATION only
+  std::deque<HandJoints> hand_states_;          // the latest, oldest first
+  std::array<int64_t, 1001> iou_histogram_{};   // frames by IoU in thousandths
+  int64_t restarts_seen_ = 0;
   int64_t& keyframes_;
   int64_t& frames_received_;
   int64_t& frames_missing_;
@@ -60,6 +91,11 @@ class TrackerService {
   int64_t& frames_invalid_;
   int64_t& keyframes_resent_;
   int64_t& keyframe_requests_unanswerable_;
+  int64_t& mask_iou_frames_;
+  int64_t& mask_iou_median_permille_;
+  int64_t& mask_iou_p5_permille_;
+  int64_t& frames_without_hand_state_;
+  int64_t& hand_state_tick_mismatches_;
 };
 
 }  // namespace aurora::tracker

@@ -95,6 +95,7 @@ void Fill(object_pose_t* m, Rng& r) {
   m->keyframe_id = I(r);
   m->processing_ms = F(r);
   m->num_keyframes = I(r);
+  m->mask_iou_true = F(r);
 }
 void Fill(keyframe_t* m, Rng& r) {
   m->utime = L(r);

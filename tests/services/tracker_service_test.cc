@@ -4,10 +4,12 @@
 
 #include "common/config/rig_calibration.h"
 #include "common/geometry/pose.h"
+#include "common/sim/sim_scene.h"
 #include "common/testing/service_fixture.h"
 #include "common/wire/image_wire.h"
 #include "services/camera/camera_service.h"
 #include "services/camera/core/test_pattern_source.h"
+#include "services/tracker/testing/synthetic_depth_scene.h"
 
 namespace aurora::tracker {
 namespace {
@@ -156,6 +158,112 @@ TEST_F(TrackerServiceTest, PosesCountTheKeyframesAndAskedForKeyframesAreSentAgai
   EXPECT_EQ((*keyframes)[4].keyframe_id, 2);
   EXPECT_EQ(status_->CounterValue("keyframes_resent"), 2);
   EXPECT_EQ(status_->CounterValue("keyframe_ids_not_in_pool"), 1);
+}
+
+// The tracker's own segmentation: the hand is removed at the joints of the hand state with the
+// frame's tick, and each pose carries the mask's IoU against the frame's truth.
+class TrackerSegmentationTest : public TrackerServiceTest {
+ protected:
+  TrackerSegmentationTest()
+      : rig_(config::LoadRig(std::string(AURORA_TEST_CONFIG_DIR) + "/rig_calibration.pbtxt")),
+        hand_(sim::LoadSimScene(std::string(AURORA_TEST_CONFIG_DIR) + "/sim_scene.pbtxt")
+                  .object_radius_m) {}
+
+  sim::JointVector MovedThumb() const {
+    sim::JointVector q = hand_.HoldJoints();
+    q[12] += 0.5;
+    q[15] -= 0.4;
+    return q;
+  }
+
+  aurora::rgbd_frame_t SyntheticFrame(const sim::JointVector& q, int64_t seq, int64_t tick) {
+    const testing::SyntheticFrame f = testing::RenderSyntheticFrame(
+        rig_, {testing::Sphere{hand_.ObjectCenter_W(), 0.8 * hand_.object_radius_m(), true}},
+        hand_.Links(q));
+    camera::CameraFrame frame;
+    frame.camera = rig_.camera;
+    frame.color.width = rig_.camera.width_px;
+    frame.color.height = rig_.camera.height_px;
+    frame.color.data.assign(3 * f.depth.data.size(), 128);
+    frame.depth = f.depth;
+    frame.mask = f.mask_true;
+    frame.X_CO = rig_.X_WC.inverse() * Eigen::Translation3d(hand_.ObjectCenter_W());
+    return camera::ToLcm(frame, rig_.camera_id, aurora::rgbd_frame_t::SOURCE_SIM,
+                         1000 * (seq + 1), seq, tick, /*compressed=*/true);
+  }
+
+  aurora::hand_state_t HandState(const sim::JointVector& q, int64_t tick) {
+    aurora::hand_state_t s{};
+    s.utime = 1000 * tick;
+    s.tick = tick;
+    for (int j = 0; j < sim::kNumJoints; ++j) s.joint_position_rad[j] = q[j];
+    return s;
+  }
+
+  config::Rig rig_;
+  sim::HandModel hand_;
+};
+
+TEST_F(TrackerSegmentationTest, RemovesTheHandAtTheJointsOfTheFramesTick) {
+  auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
+  Start(std::string(kConfig) + "mask_source: SEGMENTATION\n");
+  // The state of tick 7 has the moved thumb; the one after it (tick 8) the hold pose: the
+  // frame of tick 7 must be cut with tick 7's joints.
+  Publish(channels::kHandState, HandState(MovedThumb(), 7));
+  Publish(channels::kHandState, HandState(hand_.HoldJoints(), 8));
+  Publish(channels::kRgbd, SyntheticFrame(MovedThumb(), 0, 7));
+  ASSERT_TRUE(SpinUntil([&] { return poses->size() == 1; }));
+  EXPECT_GT(poses->front().mask_iou_true, 0.85);
+  EXPECT_GT(poses->front().visible_area_px, 1000);
+  EXPECT_EQ(status_->CounterValue("mask_iou_true_frames"), 1);
+  EXPECT_GT(status_->CounterValue("mask_iou_true_median_permille"), 850);
+  EXPECT_EQ(status_->CounterValue("hand_state_tick_mismatches"), 0);
+  EXPECT_EQ(status_->CounterValue("frames_without_hand_state"), 0);
+  // The same frame with the wrong joints (tick 8's): the thumb is taken for the object.
+  Publish(channels::kRgbd, SyntheticFrame(MovedThumb(), 1, 8));
+  ASSERT_TRUE(SpinUntil([&] { return poses->size() == 2; }));
+  EXPECT_LT((*poses)[1].mask_iou_true, poses->front().mask_iou_true);
+}
+
+TEST_F(TrackerSegmentationTest, AFrameBeforeAnyHandStateIsCutWithTheGraspPoseAndCounted) {
+  auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
+  Start(std::string(kConfig) + "mask_source: SEGMENTATION\n");
+  Publish(channels::kRgbd, SyntheticFrame(hand_.HoldJoints(), 0, 3));
+  ASSERT_TRUE(SpinUntil([&] { return poses->size() == 1; }));
+  EXPECT_EQ(status_->CounterValue("frames_without_hand_state"), 1);
+  EXPECT_GT(poses->front().mask_iou_true, 0.85);
+}
+
+TEST_F(TrackerSegmentationTest, TrueMaskHasIoUOneAndAFrameWithoutTruthMinusOne) {
+  auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
+  Start(kConfig);
+  Publish(channels::kRgbd, SyntheticFrame(hand_.HoldJoints(), 0, 3));
+  aurora::rgbd_frame_t no_truth = SyntheticFrame(hand_.HoldJoints(), 1, 4);
+  no_truth.has_truth = false;
+  no_truth.mask_true = aurora::image_t{};
+  Publish(channels::kRgbd, no_truth);
+  ASSERT_TRUE(SpinUntil([&] { return poses->size() == 2; }));
+  EXPECT_FLOAT_EQ(poses->front().mask_iou_true, 1.0f);
+  EXPECT_FLOAT_EQ((*poses)[1].mask_iou_true, -1.0f);
+  EXPECT_EQ(status_->CounterValue("mask_iou_true_frames"), 1);
+}
+
+TEST_F(TrackerSegmentationTest, ADepthImageOfAnotherSizeThanTheCalibrationIsRefused) {
+  auto poses = Capture<aurora::object_pose_t>(channels::kObjectPose);
+  Start(std::string(kConfig) + "mask_source: SEGMENTATION\n");
+  Publish(channels::kHandState, HandState(hand_.HoldJoints(), 1));
+  camera::CameraFrame small;  // consistent in itself, but not the calibrated 640 x 576
+  small.camera = rig_.camera;
+  small.color.width = small.depth.width = 320;
+  small.color.height = small.depth.height = 288;
+  small.color.data.assign(3 * 320 * 288, 0);
+  small.depth.data.assign(320 * 288, 600);
+  Publish(channels::kRgbd, camera::ToLcm(small, rig_.camera_id, aurora::rgbd_frame_t::SOURCE_SIM,
+                                         1000, 0, 1, /*compressed=*/false));
+  Publish(channels::kRgbd, SyntheticFrame(hand_.HoldJoints(), 1, 1));
+  ASSERT_TRUE(SpinUntil([&] { return poses->size() == 1; }));
+  EXPECT_EQ(poses->front().frame_seq, 1);
+  EXPECT_EQ(status_->CounterValue("frames_invalid"), 1);
 }
 
 }  // namespace

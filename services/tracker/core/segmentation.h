@@ -1,0 +1,58 @@
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include "common/config/rig_calibration.h"
+#include "common/image/image.h"
+#include "common/sim/hand_model.h"
+#include "services/tracker/proto/tracker_options.pb.h"
+
+namespace aurora::tracker {
+
+// What each step of a Segment call found, in pixels (diagnostics and tests).
+struct SegmentationStats {
+  int valid_px = 0;      // depth > 0
+  int workspace_px = 0;  // back-projected into the workspace box
+  int hand_px = 0;       // of those, within the margin of a hand link
+  int flying_px = 0;     // of the rest, at a depth discontinuity
+  int components = 0;    // connected components of at least min_component_px
+  int kept_components = 0;
+  int object_px = 0;          // the mask's pixels
+  bool from_previous = false;  // chosen by overlap with the previous mask (else: the start rule)
+};
+
+// Checks what field rules cannot (each workspace minimum below its maximum).
+// @throws config::ConfigError naming the fields
+void ValidateSegmentationOptions(const config::SegmentationOptions& options);
+
+// The object's mask from a depth image, the rig calibration and the hand's joint state (the
+// steps are in tracker_options.proto, SegmentationOptions). Keeps the last mask to follow the
+// object from frame to frame; Reset() forgets it.
+class Segmentation {
+ public:
+  // `hand`: the hand model (not owned; must outlive this). `camera`, `X_WC`: the depth
+  // camera's pinhole model (distortion ignored) and pose in the hand frame W.
+  // @throws config::ConfigError for options ValidateSegmentationOptions refuses
+  Segmentation(const config::SegmentationOptions& options, const config::CameraModel& camera,
+               const Eigen::Isometry3d& X_WC, const sim::HandModel* hand);
+
+  // The mask (255: object) of `depth` with the hand at joints `q`.
+  // @throws image::ImageError when depth's size is not the camera's
+  image::Mask8 Segment(const image::Depth16& depth, const sim::JointVector& q,
+                       SegmentationStats* stats = nullptr);
+
+  void Reset() { previous_ = image::Mask8{}; }
+
+ private:
+  const config::SegmentationOptions options_;
+  const config::CameraModel camera_;
+  const Eigen::Isometry3d X_WC_;
+  const sim::HandModel* hand_;
+  image::Mask8 previous_;
+};
+
+// Intersection over union of the nonzero pixels of two masks; 1 when both are empty.
+// @throws image::ImageError when their sizes differ
+double MaskIoU(const image::Mask8& a, const image::Mask8& b);
+
+}  // namespace aurora::tracker

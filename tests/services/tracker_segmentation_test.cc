@@ -1,0 +1,193 @@
+#include "services/tracker/core/segmentation.h"
+
+#include <gtest/gtest.h>
+
+#include "common/config/config_loader.h"
+#include "services/tracker/testing/synthetic_depth_scene.h"
+
+namespace aurora::tracker {
+namespace {
+
+using testing::RenderSyntheticFrame;
+using testing::Sphere;
+using testing::SyntheticFrame;
+
+int Count(const image::Mask8& m) {
+  int n = 0;
+  for (const uint8_t x : m.data) n += x != 0 ? 1 : 0;
+  return n;
+}
+
+// Pixels set in both.
+int Overlap(const image::Mask8& a, const image::Mask8& b) {
+  int n = 0;
+  for (size_t i = 0; i < a.data.size(); ++i) n += (a.data[i] != 0 && b.data[i] != 0) ? 1 : 0;
+  return n;
+}
+
+class SegmentationTest : public ::testing::Test {
+ protected:
+  SegmentationTest()
+      : rig_(config::LoadRig(std::string(AURORA_TEST_CONFIG_DIR) + "/rig_calibration.pbtxt")),
+        hand_(0.04) {}
+
+  void Make(const std::string& text = "") {
+    config::ParseConfigText(text, "segmentation.pbtxt", &options_);
+    dut_ = std::make_unique<Segmentation>(options_, rig_.camera, rig_.X_WC, &hand_);
+  }
+
+  // The object (a 3 cm sphere where the hand holds it) in the hand at joints q, a wall behind.
+  SyntheticFrame Scene(const sim::JointVector& q, std::vector<Sphere> extra = {}) {
+    extra.push_back(Sphere{hand_.ObjectCenter_W(), 0.03, true});
+    return RenderSyntheticFrame(rig_, extra, hand_.Links(q));
+  }
+
+  // The hold pose with the thumb (finger 3) swung sideways and its tip curled less.
+  sim::JointVector MovedThumb() const {
+    sim::JointVector q = hand_.HoldJoints();
+    q[12] += 0.5;
+    q[15] -= 0.4;
+    return q;
+  }
+
+  config::Rig rig_;
+  sim::HandModel hand_;
+  config::SegmentationOptions options_;
+  std::unique_ptr<Segmentation> dut_;
+};
+
+TEST_F(SegmentationTest, MaskIsTheObjectNotTheHandNorTheBackground) {
+  Make();
+  const sim::JointVector q = hand_.HoldJoints();
+  const SyntheticFrame f = Scene(q);
+  ASSERT_GT(Count(f.mask_true), 2000);
+  ASSERT_GT(Count(f.hand_true), 1000);  // the fingers are in view, in front of the object too
+  SegmentationStats stats;
+  const image::Mask8 mask = dut_->Segment(f.depth, q, &stats);
+  EXPECT_EQ(Overlap(mask, f.hand_true), 0);
+  EXPECT_EQ(Count(mask) - Overlap(mask, f.mask_true), 0) << "nothing but the object";
+  EXPECT_GT(MaskIoU(mask, f.mask_true), 0.85);
+  EXPECT_GT(stats.hand_px, 1000);
+  EXPECT_GT(stats.valid_px, stats.workspace_px);  // the wall is outside the workspace
+  EXPECT_FALSE(stats.from_previous);
+  EXPECT_EQ(stats.object_px, Count(mask));
+}
+
+TEST_F(SegmentationTest, HandRemovalUsesTheReportedJoints) {
+  const sim::JointVector q = MovedThumb();
+  const SyntheticFrame f = Scene(q);
+  Make();
+  const image::Mask8 right = dut_->Segment(f.depth, q);
+  EXPECT_EQ(Overlap(right, f.hand_true), 0);
+  EXPECT_GT(MaskIoU(right, f.mask_true), 0.85);
+  // The same frame segmented with the hold joints: the moved thumb is taken for the object.
+  Make();
+  const image::Mask8 wrong = dut_->Segment(f.depth, hand_.HoldJoints());
+  EXPECT_GT(Overlap(wrong, f.hand_true), 200);
+  EXPECT_LT(MaskIoU(wrong, f.mask_true), MaskIoU(right, f.mask_true));
+}
+
+TEST_F(SegmentationTest, LargerMarginRemovesMoreOfTheObjectNearTheFingers) {
+  const sim::JointVector q = hand_.HoldJoints();
+  const SyntheticFrame f = Scene(q);
+  Make("hand_margin_m: 0.002");
+  const int thin = Count(dut_->Segment(f.depth, q));
+  Make("hand_margin_m: 0.02");
+  const int thick = Count(dut_->Segment(f.depth, q));
+  EXPECT_LT(thick, thin);
+}
+
+TEST_F(SegmentationTest, FlyingPixelsAtTheSilhouetteAreRemoved) {
+  Make();
+  const sim::JointVector q = hand_.HoldJoints();
+  SyntheticFrame f = Scene(q);
+  // Mixed returns 2 cm behind the object on the wall pixels right of its silhouette (inside
+  // the workspace box, and connected to nothing but the object's edge).
+  std::vector<size_t> flying;
+  const int w = f.depth.width;
+  for (int v = 0; v < f.depth.height; ++v) {
+    for (int u = 1; u < w; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      if (f.mask_true.data[i - 1] != 0 && f.mask_true.data[i] == 0 && f.hand_true.data[i] == 0 &&
+          f.hand_true.data[i - 1] == 0) {
+        f.depth.data[i] = static_cast<uint16_t>(f.depth.data[i - 1] + 20);
+        flying.push_back(i);
+      }
+    }
+  }
+  ASSERT_GT(flying.size(), 20u);
+  SegmentationStats stats;
+  const image::Mask8 mask = dut_->Segment(f.depth, q, &stats);
+  for (const size_t i : flying) ASSERT_EQ(mask.data[i], 0) << "flying pixel " << i << " kept";
+  EXPECT_GE(stats.flying_px, static_cast<int>(flying.size()));
+  EXPECT_GT(MaskIoU(mask, f.mask_true), 0.85);
+}
+
+TEST_F(SegmentationTest, FollowsTheComponentOfThePreviousMask) {
+  Make();
+  const sim::JointVector q = hand_.HoldJoints();
+  const SyntheticFrame first = Scene(q);
+  const image::Mask8 m0 = dut_->Segment(first.depth, q);
+  ASSERT_GT(MaskIoU(m0, first.mask_true), 0.85);
+  // A second, larger thing appears in the workspace, apart from the object: it does not
+  // overlap the last mask, so it is not the object.
+  const Sphere distractor{hand_.ObjectCenter_W() + Eigen::Vector3d(0.0, -0.02, 0.07), 0.03,
+                          false};
+  const SyntheticFrame second = Scene(q, {distractor});
+  SegmentationStats stats;
+  const image::Mask8 m1 = dut_->Segment(second.depth, q, &stats);
+  EXPECT_TRUE(stats.from_previous);
+  EXPECT_GE(stats.components, 2);
+  EXPECT_EQ(stats.kept_components, 1);
+  EXPECT_GT(MaskIoU(m1, second.mask_true), 0.85);
+  // Without that memory (Reset: the start) both lie near the workspace centre.
+  dut_->Reset();
+  const image::Mask8 fresh = dut_->Segment(second.depth, q, &stats);
+  EXPECT_FALSE(stats.from_previous);
+  EXPECT_GT(Count(fresh), Count(m1));
+}
+
+TEST_F(SegmentationTest, DepthOfAnotherSizeIsRefusedWithBothSizes) {
+  Make();
+  image::Depth16 small;
+  small.width = 320;
+  small.height = 288;
+  small.data.assign(320 * 288, 600);
+  try {
+    dut_->Segment(small, hand_.HoldJoints());
+    FAIL() << "no error";
+  } catch (const image::ImageError& e) {
+    EXPECT_NE(std::string(e.what()).find("320x288"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("640x576"), std::string::npos) << e.what();
+  }
+  image::Depth16 short_data = small;
+  short_data.width = 640;
+  short_data.height = 576;  // but only 320 x 288 values
+  EXPECT_THROW(dut_->Segment(short_data, hand_.HoldJoints()), image::ImageError);
+}
+
+TEST_F(SegmentationTest, MaskIoUOfMasksOfDifferentSizesIsAnError) {
+  image::Mask8 a, b;
+  a.width = 4;
+  a.height = 1;
+  a.data = {255, 255, 0, 0};
+  b = a;
+  EXPECT_DOUBLE_EQ(MaskIoU(a, b), 1.0);
+  b.data = {0, 255, 255, 0};
+  EXPECT_DOUBLE_EQ(MaskIoU(a, b), 1.0 / 3.0);
+  b.width = 2;
+  b.height = 2;
+  EXPECT_THROW(MaskIoU(a, b), image::ImageError);
+}
+
+TEST_F(SegmentationTest, AnEmptyWorkspaceBoxIsAConfigError) {
+  try {
+    Make("workspace_min_z_m: 0.2 workspace_max_z_m: 0.1");
+    FAIL() << "no error";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("workspace_min_z_m"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace aurora::tracker
