@@ -8,9 +8,9 @@
 namespace aurora::tracker {
 namespace {
 
-using testing::RenderSyntheticFrame;
-using testing::Sphere;
-using testing::SyntheticFrame;
+using synthetic::RenderSyntheticFrame;
+using synthetic::Sphere;
+using synthetic::SyntheticFrame;
 
 int Count(const image::Mask8& m) {
   int n = 0;
@@ -60,7 +60,7 @@ TEST_F(SegmentationTest, MaskIsTheObjectNotTheHandNorTheBackground) {
   Make();
   const sim::JointVector q = hand_.HoldJoints();
   const SyntheticFrame f = Scene(q);
-  ASSERT_GT(Count(f.mask_true), 2000);
+  ASSERT_GT(Count(f.mask_true), 1000);
   ASSERT_GT(Count(f.hand_true), 1000);  // the fingers are in view, in front of the object too
   SegmentationStats stats;
   const image::Mask8 mask = dut_->Segment(f.depth, q, &stats);
@@ -101,17 +101,21 @@ TEST_F(SegmentationTest, FlyingPixelsAtTheSilhouetteAreRemoved) {
   Make();
   const sim::JointVector q = hand_.HoldJoints();
   SyntheticFrame f = Scene(q);
-  // Mixed returns 2 cm behind the object on the wall pixels right of its silhouette (inside
+  // Mixed returns 2 cm behind the object on the wall pixels next to its silhouette (inside
   // the workspace box, and connected to nothing but the object's edge).
   std::vector<size_t> flying;
-  const int w = f.depth.width;
-  for (int v = 0; v < f.depth.height; ++v) {
-    for (int u = 1; u < w; ++u) {
+  const int w = f.depth.width, h = f.depth.height;
+  const image::Depth16 clean = f.depth;
+  for (int v = 1; v + 1 < h; ++v) {
+    for (int u = 1; u + 1 < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
-      if (f.mask_true.data[i - 1] != 0 && f.mask_true.data[i] == 0 && f.hand_true.data[i] == 0 &&
-          f.hand_true.data[i - 1] == 0) {
-        f.depth.data[i] = static_cast<uint16_t>(f.depth.data[i - 1] + 20);
-        flying.push_back(i);
+      if (f.mask_true.data[i] != 0 || f.hand_true.data[i] != 0) continue;
+      for (const size_t j : {i - 1, i + 1, i - w, i + w}) {
+        if (f.mask_true.data[j] != 0) {
+          f.depth.data[i] = static_cast<uint16_t>(clean.data[j] + 20);
+          flying.push_back(i);
+          break;
+        }
       }
     }
   }

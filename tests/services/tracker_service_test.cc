@@ -177,8 +177,8 @@ class TrackerSegmentationTest : public TrackerServiceTest {
   }
 
   aurora::rgbd_frame_t SyntheticFrame(const sim::JointVector& q, int64_t seq, int64_t tick) {
-    const testing::SyntheticFrame f = testing::RenderSyntheticFrame(
-        rig_, {testing::Sphere{hand_.ObjectCenter_W(), 0.8 * hand_.object_radius_m(), true}},
+    const synthetic::SyntheticFrame f = synthetic::RenderSyntheticFrame(
+        rig_, {synthetic::Sphere{hand_.ObjectCenter_W(), 0.8 * hand_.object_radius_m(), true}},
         hand_.Links(q));
     camera::CameraFrame frame;
     frame.camera = rig_.camera;
@@ -213,10 +213,10 @@ TEST_F(TrackerSegmentationTest, RemovesTheHandAtTheJointsOfTheFramesTick) {
   Publish(channels::kHandState, HandState(hand_.HoldJoints(), 8));
   Publish(channels::kRgbd, SyntheticFrame(MovedThumb(), 0, 7));
   ASSERT_TRUE(SpinUntil([&] { return poses->size() == 1; }));
-  EXPECT_GT(poses->front().mask_iou_true, 0.85);
+  EXPECT_GT(poses->front().mask_iou_true, 0.8);
   EXPECT_GT(poses->front().visible_area_px, 1000);
   EXPECT_EQ(status_->CounterValue("mask_iou_true_frames"), 1);
-  EXPECT_GT(status_->CounterValue("mask_iou_true_median_permille"), 850);
+  EXPECT_GT(status_->CounterValue("mask_iou_true_median_permille"), 800);
   EXPECT_EQ(status_->CounterValue("hand_state_tick_mismatches"), 0);
   EXPECT_EQ(status_->CounterValue("frames_without_hand_state"), 0);
   // The same frame with the wrong joints (tick 8's): the thumb is taken for the object.

@@ -15,7 +15,7 @@
 #include "common/image/image.h"
 #include "common/sim/hand_model.h"
 
-namespace aurora::tracker::testing {
+namespace aurora::tracker::synthetic {
 
 struct Sphere {
   Eigen::Vector3d centre_W;
@@ -102,4 +102,4 @@ inline SyntheticFrame RenderSyntheticFrame(const config::Rig& rig, const std::ve
   return f;
 }
 
-}  // namespace aurora::tracker::testing
+}  // namespace aurora::tracker::synthetic
