@@ -1,8 +1,7 @@
-#include "services/tracker/core/segmentation.h"
-
 #include <gtest/gtest.h>
 
 #include "common/config/config_loader.h"
+#include "services/tracker/core/segmentation.h"
 #include "services/tracker/testing/synthetic_depth_scene.h"
 
 namespace aurora::tracker {
@@ -135,8 +134,7 @@ TEST_F(SegmentationTest, FollowsTheComponentOfThePreviousMask) {
   ASSERT_GT(MaskIoU(m0, first.mask_true), 0.85);
   // A second, larger thing appears in the workspace, apart from the object: it does not
   // overlap the last mask, so it is not the object.
-  const Sphere distractor{hand_.ObjectCenter_W() + Eigen::Vector3d(0.0, -0.02, 0.07), 0.03,
-                          false};
+  const Sphere distractor{hand_.ObjectCenter_W() + Eigen::Vector3d(0.0, -0.02, 0.07), 0.03, false};
   const SyntheticFrame second = Scene(q, {distractor});
   SegmentationStats stats;
   const image::Mask8 m1 = dut_->Segment(second.depth, q, &stats);

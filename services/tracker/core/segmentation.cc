@@ -184,12 +184,11 @@ image::Mask8 Segmentation::Segment(const image::Depth16& depth, const sim::Joint
                                    SegmentationStats* stats_out) {
   if (depth.width != camera_.width_px || depth.height != camera_.height_px ||
       depth.data.size() != static_cast<size_t>(depth.width) * depth.height) {
-    throw image::ImageError("segmentation: depth image " + std::to_string(depth.width) + "x" +
-                            std::to_string(depth.height) + " (" +
-                            std::to_string(depth.data.size()) +
-                            " pixels) does not match the calibrated camera's " +
-                            std::to_string(camera_.width_px) + "x" +
-                            std::to_string(camera_.height_px));
+    throw image::ImageError(
+        "segmentation: depth image " + std::to_string(depth.width) + "x" +
+        std::to_string(depth.height) + " (" + std::to_string(depth.data.size()) +
+        " pixels) does not match the calibrated camera's " + std::to_string(camera_.width_px) +
+        "x" + std::to_string(camera_.height_px));
   }
   SegmentationStats stats;
   const config::SegmentationOptions& o = options_;

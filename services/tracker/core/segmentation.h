@@ -17,7 +17,7 @@ struct SegmentationStats {
   int flying_px = 0;     // of the rest, at a depth discontinuity
   int components = 0;    // connected components of at least min_component_px
   int kept_components = 0;
-  int object_px = 0;          // the mask's pixels
+  int object_px = 0;           // the mask's pixels
   bool from_previous = false;  // chosen by overlap with the previous mask (else: the start rule)
 };
 

@@ -4,12 +4,11 @@
 // links at given joints, a wall) ray cast through the rig's pinhole model, with the truth
 // mask of the object. No noise: tests add what they test.
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "common/config/rig_calibration.h"
 #include "common/image/image.h"
@@ -25,8 +24,8 @@ struct Sphere {
 
 struct SyntheticFrame {
   image::Depth16 depth;
-  image::Mask8 mask_true;   // 255 where an object sphere is the first surface
-  image::Mask8 hand_true;   // 255 where a hand link is the first surface
+  image::Mask8 mask_true;  // 255 where an object sphere is the first surface
+  image::Mask8 hand_true;  // 255 where a hand link is the first surface
 };
 
 // Ray parameter of the first hit of o + t d (t > 0) with a sphere; infinity when none.
@@ -61,7 +60,8 @@ inline double HitBox(const Eigen::Vector3d& o_W, const Eigen::Vector3d& d_W, con
 
 // Depth (mm) along the camera's z, pixel centres as the sim renderer casts them; the wall is
 // the plane z_C = wall_z_m.
-inline SyntheticFrame RenderSyntheticFrame(const config::Rig& rig, const std::vector<Sphere>& spheres,
+inline SyntheticFrame RenderSyntheticFrame(const config::Rig& rig,
+                                           const std::vector<Sphere>& spheres,
                                            const std::vector<sim::Box>& links,
                                            double wall_z_m = 1.0) {
   const config::CameraModel& k = rig.camera;
