@@ -1,13 +1,12 @@
 #include "eval/episode_config.h"
 
+#include <google/protobuf/text_format.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <fstream>
 #include <vector>
-
-#include <google/protobuf/text_format.h>
 
 #include "common/config/config_loader.h"
 #include "common/mesh/object_library.h"
@@ -41,12 +40,14 @@ Options Load(const std::string& dir, const std::string& name) {
 void WriteEpisodeConfigs(const EpisodeSpec& spec, const std::string& dir, EpisodeMode mode) {
   const bool multi = mode == EpisodeMode::kMultiProcess;
   mkdir(dir.c_str(), 0755);
-  if (access(dir.c_str(), W_OK) != 0) throw config::ConfigError(dir + ": cannot write the episode's configs");
+  if (access(dir.c_str(), W_OK) != 0)
+    throw config::ConfigError(dir + ": cannot write the episode's configs");
   const std::string& src = spec.config_dir;
   // A mesh path is the caller's (relative to the working directory), not the scene file's.
   std::string object = spec.object;
   const std::vector<std::string> known = mesh::KnownObjectNames();
-  if (std::find(known.begin(), known.end(), object) == known.end() && !object.empty() && object[0] != '/') {
+  if (std::find(known.begin(), known.end(), object) == known.end() && !object.empty() &&
+      object[0] != '/') {
     char cwd[4096];
     if (getcwd(cwd, sizeof(cwd)) != nullptr) object = std::string(cwd) + "/" + object;
   }
@@ -75,14 +76,16 @@ void WriteEpisodeConfigs(const EpisodeSpec& spec, const std::string& dir, Episod
   auto tracker = Load<config::TrackerOptions>(src, "tracker.pbtxt");
   tracker.set_rig_calibration_file("rig_calibration.pbtxt");
   Write(dir + "/tracker.pbtxt", tracker, "the shipped tracker.pbtxt");
-  Write(dir + "/fusion.pbtxt", Load<config::FusionOptions>(src, "fusion.pbtxt"), "the shipped fusion.pbtxt");
+  Write(dir + "/fusion.pbtxt", Load<config::FusionOptions>(src, "fusion.pbtxt"),
+        "the shipped fusion.pbtxt");
   auto planner = Load<config::PlannerOptions>(src, "planner.pbtxt");
   planner.set_strategy(spec.planner);
   planner.set_budget_s(spec.budget_s);
   planner.set_seed(spec.seed);
   planner.set_rig_calibration_file("rig_calibration.pbtxt");
   planner.set_oracle_allowed(!multi);  // only the in-process runner can roll actions out
-  Write(dir + "/planner.pbtxt", planner, "the shipped planner.pbtxt with the episode's strategy, budget, seed");
+  Write(dir + "/planner.pbtxt", planner,
+        "the shipped planner.pbtxt with the episode's strategy, budget, seed");
 }
 
 }  // namespace aurora::eval

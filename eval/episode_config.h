@@ -6,13 +6,13 @@
 namespace aurora::eval {
 
 struct EpisodeSpec {
-  std::string object = "cube";   // a built-in name or a mesh file
-  double object_size_m = 0;      // 0: the object's own size
+  std::string object = "cube";  // a built-in name or a mesh file
+  double object_size_m = 0;     // 0: the object's own size
   std::string planner = "ray-gpis";
   uint64_t seed = 1;
   double budget_s = 30;
-  std::string config_dir;        // the shipped configs (lockstep pair, tracker, fusion, planner)
-  std::string work_dir;          // where the episode's configs are written (work_dir/config)
+  std::string config_dir;  // the shipped configs (lockstep pair, tracker, fusion, planner)
+  std::string work_dir;    // where the episode's configs are written (work_dir/config)
   // In-process only: roll out every action at every planning step (Corr., regret); the
   // planner "oracle" implies it.
   bool rollouts = false;

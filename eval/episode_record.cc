@@ -4,9 +4,8 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <stdexcept>
-
 #include <lcm/lcm-cpp.hpp>
+#include <stdexcept>
 
 #include "aurora/episode_control_t.hpp"
 #include "aurora/hand_state_t.hpp"
@@ -50,7 +49,8 @@ void WalkLog(const std::string& path, Fn&& fn) {
     at = std::ftell(log.getFilePtr());
   }
   if (events == 0) {
-    throw LogError(path + (size == 0 ? ": the log is empty" : ": not an LCM log (no event could be read)"));
+    throw LogError(
+        path + (size == 0 ? ": the log is empty" : ": not an LCM log (no event could be read)"));
   }
   if (at != size) {
     throw LogError(path + ": corrupt or truncated log: reading stopped after event " +
@@ -76,25 +76,29 @@ mesh::TriangleMesh Mesh(const aurora::mesh_t& m) {
 }
 
 void EpisodeRecorder::Attach(bus::Bus* bus) {
-  bus->Subscribe<aurora::hand_state_t>(channels::kHandState,
-                                       [this](const aurora::hand_state_t& s) { OnHandState(s.utime); });
-  bus->Subscribe<aurora::object_pose_t>(channels::kObjectPose, [this](const aurora::object_pose_t& p) {
-    OnPose(p.is_keyframe, p.processing_ms);
-  });
+  bus->Subscribe<aurora::hand_state_t>(
+      channels::kHandState, [this](const aurora::hand_state_t& s) { OnHandState(s.utime); });
+  bus->Subscribe<aurora::object_pose_t>(
+      channels::kObjectPose,
+      [this](const aurora::object_pose_t& p) { OnPose(p.is_keyframe, p.processing_ms); });
   bus->Subscribe<aurora::point_cloud_t>(channels::kFusedCloud,
                                         [this](const aurora::point_cloud_t& c) { OnCloud(c); });
-  bus->Subscribe<aurora::plan_record_t>(channels::kPlan, [this](const aurora::plan_record_t& p) { OnPlan(p); });
+  bus->Subscribe<aurora::plan_record_t>(channels::kPlan,
+                                        [this](const aurora::plan_record_t& p) { OnPlan(p); });
   bus->Subscribe<aurora::mesh_t>(channels::kMesh, [this](const aurora::mesh_t& m) { OnMesh(m); });
-  bus->Subscribe<aurora::episode_control_t>(channels::kEpisode, [this](const aurora::episode_control_t& c) {
-    if (c.command == aurora::episode_control_t::COMMAND_STOP) OnEpisodeStop(c.budget_s);
-  });
-  bus->Subscribe<aurora::service_status_t>(channels::kStatus, [this](const aurora::service_status_t& s) { OnStatus(s); });
+  bus->Subscribe<aurora::episode_control_t>(
+      channels::kEpisode, [this](const aurora::episode_control_t& c) {
+        if (c.command == aurora::episode_control_t::COMMAND_STOP) OnEpisodeStop(c.budget_s);
+      });
+  bus->Subscribe<aurora::service_status_t>(
+      channels::kStatus, [this](const aurora::service_status_t& s) { OnStatus(s); });
 }
 
 void EpisodeRecorder::OnStatus(const aurora::service_status_t& s) {
   if (s.service != "fusion") return;
   for (int i = 0; i < s.num_counters; ++i) {
-    if (s.counter_name[i] == "last_integrate_us" && s.counter_value[i] > 0) OnFusionMs(s.counter_value[i] / 1e3);
+    if (s.counter_name[i] == "last_integrate_us" && s.counter_value[i] > 0)
+      OnFusionMs(s.counter_value[i] / 1e3);
   }
 }
 
@@ -105,7 +109,8 @@ bool EpisodeRecorder::Feed(const std::string& channel, const void* data, int siz
     OnHandState(s.utime);
   } else if (channel == channels::kRgbd) {
     // Counted without decoding the images: the fingerprint is enough to tell a frame.
-    if (size < 8 || bus::ReadFingerprint(data, size) != aurora::rgbd_frame_t::getHash()) return false;
+    if (size < 8 || bus::ReadFingerprint(data, size) != aurora::rgbd_frame_t::getHash())
+      return false;
     OnFrame();
   } else if (channel == channels::kObjectPose) {
     aurora::object_pose_t p;
@@ -147,15 +152,25 @@ void EpisodeRecorder::OnPose(bool is_keyframe, float processing_ms) {
 }
 
 void EpisodeRecorder::OnCloud(const aurora::point_cloud_t& cloud) {
-  if (!clouds_.empty() && cloud.utime < clouds_.back().first) clouds_.clear();  // a new episode
+  // A new episode starts fusion's cloud again (seq 0, one keyframe). Any other cloud older than
+  // the newest one seen came late (reordered, or asked for again): it adds nothing.
+  const bool new_episode = cloud.seq == 0 && cloud.num_keyframes <= 1;
+  if (new_episode) {
+    clouds_.clear();
+    record_.cloud = aurora::point_cloud_t{};
+    newest_cloud_seq_ = -1;
+  }
+  if (!clouds_.empty() && (cloud.seq < newest_cloud_seq_ || cloud.utime < clouds_.back().first))
+    return;
+  newest_cloud_seq_ = cloud.seq;
   record_.cloud = cloud;
   clouds_.emplace_back(cloud.utime, Points(cloud));
 }
 
 void EpisodeRecorder::OnPlan(const aurora::plan_record_t& plan) {
   record_.plans.push_back(plan);
-  record_.plan_t_s.push_back(record_.start_utime < 0 ? 0.0
-                                                     : std::max(0.0, (plan.utime - record_.start_utime) * 1e-6));
+  record_.plan_t_s.push_back(
+      record_.start_utime < 0 ? 0.0 : std::max(0.0, (plan.utime - record_.start_utime) * 1e-6));
 }
 
 void EpisodeRecorder::OnMesh(const aurora::mesh_t& mesh) {
@@ -205,8 +220,8 @@ EpisodeRecord RecordFromLog(const std::string& path) {
     if (!recorder.Feed(e.channel, e.data, e.datalen)) ++bad;
   });
   if (bad > 0) {
-    std::fprintf(stderr, "%s: %lld data-path messages did not decode and were skipped\n", path.c_str(),
-                 static_cast<long long>(bad));
+    std::fprintf(stderr, "%s: %lld data-path messages did not decode and were skipped\n",
+                 path.c_str(), static_cast<long long>(bad));
   }
   return recorder.Finish();
 }

@@ -1,13 +1,12 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <map>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "aurora/mesh_t.hpp"
 #include "aurora/plan_record_t.hpp"
@@ -36,23 +35,23 @@ struct StepRollout {
 // What an episode produced, from its data-path messages alone (so a live run, a recorded log
 // and a replay give the same record for the same messages).
 struct EpisodeRecord {
-  bool finished = false;          // the mesh came out (before the wall-clock limit)
+  bool finished = false;  // the mesh came out (before the wall-clock limit)
   double wall_s = 0;
   double budget_s = 0;            // from the episode STOP
   mesh::ObjectModel truth;        // filled by the caller (the scene file)
   aurora::point_cloud_t cloud{};  // the final fused cloud
   aurora::mesh_t mesh{};          // the final mesh
   std::vector<aurora::plan_record_t> plans;
-  std::vector<double> plan_t_s;   // rig time of each plan's cloud since the start
+  std::vector<double> plan_t_s;  // rig time of each plan's cloud since the start
   // The fused cloud as it stood at each whole second of rig time, 0 .. budget: the latest
   // cloud whose utime (the last keyframe it integrates) is not later than that instant.
   std::vector<std::vector<Eigen::Vector3f>> cloud_at_second;
-  int64_t frames_published = 0;   // AURORA_RGBD messages
-  int64_t frames_tracked = 0;     // AURORA_OBJECT_POSE messages
+  int64_t frames_published = 0;  // AURORA_RGBD messages
+  int64_t frames_tracked = 0;    // AURORA_OBJECT_POSE messages
   int64_t keyframes = 0;
-  int64_t frames_missing = 0;     // frames the tracker never answered
+  int64_t frames_missing = 0;  // frames the tracker never answered
   double tracker_ms_median = 0, fusion_ms_median = 0;
-  int64_t start_utime = -1;       // the first hand state (rig time)
+  int64_t start_utime = -1;           // the first hand state (rig time)
   std::vector<StepRollout> rollouts;  // in-process with rollouts only
 };
 
@@ -85,6 +84,7 @@ class EpisodeRecorder {
   EpisodeRecord record_;
   bool has_mesh_ = false;
   std::vector<std::pair<int64_t, std::vector<Eigen::Vector3f>>> clouds_;  // (utime, points)
+  int64_t newest_cloud_seq_ = -1;
   std::vector<double> tracker_ms_, fusion_ms_;
   int64_t last_hand_utime_ = -1;
 };

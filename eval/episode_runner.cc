@@ -1,11 +1,10 @@
 #include "eval/episode_runner.h"
 
+#include <lcm/lcm-cpp.hpp>
 #include <memory>
 
-#include <lcm/lcm-cpp.hpp>
-
-#include "common/clock/clock.h"
 #include "common/bus/service_host.h"
+#include "common/clock/clock.h"
 #include "common/sim/sim_scene.h"
 #include "eval/rollouts.h"
 #include "services/camera/camera_service.h"
@@ -30,11 +29,16 @@ EpisodeRecord RunInProcess(const EpisodeSpec& spec, double wall_limit_s) {
   bus::Bus probe(&lcm, bus::BusOptions{"runner", 5, 1000});
   EpisodeRecorder recorder;
   recorder.Attach(&probe);
-  ServiceHost<tracker::TrackerService, config::TrackerOptions> tracker(&lcm, &loop, "tracker", dir + "/tracker.pbtxt");
-  ServiceHost<fusion::FusionService, config::FusionOptions> fusion(&lcm, &loop, "fusion", dir + "/fusion.pbtxt");
-  ServiceHost<planner::PlannerService, config::PlannerOptions> plan(&lcm, &loop, "planner", dir + "/planner.pbtxt");
-  ServiceHost<camera::CameraService, config::CameraOptions> camera(&lcm, &loop, "camera", dir + "/camera.pbtxt");
-  ServiceHost<hand::HandService, config::HandOptions> hand(&lcm, &loop, "hand", dir + "/hand.pbtxt");
+  ServiceHost<tracker::TrackerService, config::TrackerOptions> tracker(&lcm, &loop, "tracker",
+                                                                       dir + "/tracker.pbtxt");
+  ServiceHost<fusion::FusionService, config::FusionOptions> fusion(&lcm, &loop, "fusion",
+                                                                   dir + "/fusion.pbtxt");
+  ServiceHost<planner::PlannerService, config::PlannerOptions> plan(&lcm, &loop, "planner",
+                                                                    dir + "/planner.pbtxt");
+  ServiceHost<camera::CameraService, config::CameraOptions> camera(&lcm, &loop, "camera",
+                                                                   dir + "/camera.pbtxt");
+  ServiceHost<hand::HandService, config::HandOptions> hand(&lcm, &loop, "hand",
+                                                           dir + "/hand.pbtxt");
   std::unique_ptr<Rollouts> rollouts;
   if (spec.rollouts || spec.planner == "oracle") {
     rollouts = std::make_unique<Rollouts>(truth.mesh, spec.planner == "oracle", lcm.getFileno());

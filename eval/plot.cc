@@ -1,10 +1,11 @@
 #include "eval/plot.h"
-#include "common/image/png.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+
+#include "common/image/png.h"
 
 namespace aurora::eval {
 namespace {

@@ -33,7 +33,9 @@ int WriteEndOf(int read_fd) {
   for (int fd = 0; fd < 4096; ++fd) {
     struct stat w {};
     if (fd == read_fd || fstat(fd, &w) != 0) continue;
-    if (w.st_ino == r.st_ino && w.st_dev == r.st_dev && (fcntl(fd, F_GETFL) & O_ACCMODE) == O_WRONLY) return fd;
+    if (w.st_ino == r.st_ino && w.st_dev == r.st_dev &&
+        (fcntl(fd, F_GETFL) & O_ACCMODE) == O_WRONLY)
+      return fd;
   }
   return -1;
 }
@@ -64,12 +66,13 @@ Rollouts::Rollouts(const mesh::TriangleMesh& truth, bool oracle, int lcm_fd, int
 
 void Rollouts::Install(planner::PlannerService* planner) {
   planner_ = planner;
-  planner->SetHooks(
-      [this](const planner::PlanningInput& in, const planner::Decision& d) { return OnDecision(in, d); },
-      [this](const planner::PlanningInput& in) { OnEnd(in); });
+  planner->SetHooks([this](const planner::PlanningInput& in,
+                           const planner::Decision& d) { return OnDecision(in, d); },
+                    [this](const planner::PlanningInput& in) { OnEnd(in); });
 }
 
-std::pair<double, double> Rollouts::F5AndCoverage(const std::vector<Eigen::Vector3f>& points) const {
+std::pair<double, double> Rollouts::F5AndCoverage(
+    const std::vector<Eigen::Vector3f>& points) const {
   if (points.empty()) return {0.0, 0.0};
   const FScore f = FScores(points, truth_samples_, {0.005})[0];
   return {f.f, f.recall};
@@ -175,8 +178,9 @@ void Rollouts::RollOut() {
     }
   }
   for (size_t a = 0; a < 3; ++a) {
-    if (!ok[a]) throw std::runtime_error("rollouts: the rollout of action " + std::to_string(a) + " at step " +
-                                         std::to_string(step.step) + " failed");
+    if (!ok[a])
+      throw std::runtime_error("rollouts: the rollout of action " + std::to_string(a) +
+                               " at step " + std::to_string(step.step) + " failed");
     step.f5_gain[a] = results[a].f5 - step.f5_before;
     step.coverage_gain[a] = results[a].coverage - step.coverage_before;
   }
@@ -184,7 +188,8 @@ void Rollouts::RollOut() {
   size_t best = 0;
   for (size_t a = 1; a < 3; ++a) {
     if (step.f5_gain[a] > step.f5_gain[best] + 1e-12 ||
-        (std::abs(step.f5_gain[a] - step.f5_gain[best]) <= 1e-12 && step.coverage_gain[a] > step.coverage_gain[best])) {
+        (std::abs(step.f5_gain[a] - step.f5_gain[best]) <= 1e-12 &&
+         step.coverage_gain[a] > step.coverage_gain[best])) {
       best = a;
     }
   }
@@ -193,8 +198,9 @@ void Rollouts::RollOut() {
     for (size_t a = 0; a < 3; ++a) out.scores[a] = static_cast<float>(step.f5_gain[a]);
     step.scores = out.scores;
   }
-  step.chosen = static_cast<int>(std::find(planner::kActions.begin(), planner::kActions.end(), out.action) -
-                                 planner::kActions.begin());
+  step.chosen =
+      static_cast<int>(std::find(planner::kActions.begin(), planner::kActions.end(), out.action) -
+                       planner::kActions.begin());
   std::array<double, 3> scores{};
   for (size_t a = 0; a < 3; ++a) scores[a] = step.scores[a];
   step.corr = Pearson(scores, step.f5_gain);

@@ -40,7 +40,8 @@ class Rollouts {
   [[noreturn]] void ChildGiveUp();
 
  private:
-  std::optional<planner::Decision> OnDecision(const planner::PlanningInput& input, const planner::Decision& d);
+  std::optional<planner::Decision> OnDecision(const planner::PlanningInput& input,
+                                              const planner::Decision& d);
   void RollOut();
   void OnEnd(const planner::PlanningInput& input);
   std::pair<double, double> F5AndCoverage(const std::vector<Eigen::Vector3f>& points) const;

@@ -38,29 +38,28 @@ set_tests_properties(spy.types_jar_has_every_type PROPERTIES LABELS spy SKIP_RET
 
 # The single-host procman launcher: parsing, refusals, start order, respawn, stop order.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+# A Python test run in a network namespace of its own, given the folder of the binaries.
+function(aurora_netns_py_test name script labels timeout)
+  add_test(NAME ${name}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/run_in_netns.sh
+                   ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${script}
+                   ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(${name} PROPERTIES LABELS "${labels}" TIMEOUT ${timeout} RUN_SERIAL TRUE)
+endfunction()
+
 add_test(NAME procman.launcher
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/procman/launcher_test.py
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(procman.launcher PROPERTIES LABELS procman TIMEOUT 120 RUN_SERIAL TRUE)
 
 # Networked: the shipped sim.pmd with the real services and lcm-logger; respawn, stop order.
-add_test(NAME networked.sim_session_respawn_and_stop
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/run_in_netns.sh
-                 ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/procman/sim_session_test.py
-                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
-         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(networked.sim_session_respawn_and_stop PROPERTIES
-  LABELS networked TIMEOUT 120 RUN_SERIAL TRUE)
+aurora_netns_py_test(networked.sim_session_respawn_and_stop procman/sim_session_test.py "networked" 120)
 
 # Networked: the same seeded episode in-process and multi-process (procman file, lcm-logger),
 # and replays of the recording (own log reader; lcm-logplayer into fresh processes).
-add_test(NAME networked.episode_modes_and_replay
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/run_in_netns.sh
-                 ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/episode_modes_test.py
-                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
-         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(networked.episode_modes_and_replay PROPERTIES
-  LABELS networked TIMEOUT 300 RUN_SERIAL TRUE)
+aurora_netns_py_test(networked.episode_modes_and_replay integration/episode_modes_test.py "networked" 300)
 
 # Architecture: the core libraries cannot include the bus, the wire layer or lcm-gen types.
 add_test(NAME architecture.core_libraries_have_no_bus
@@ -70,23 +69,11 @@ set_tests_properties(architecture.core_libraries_have_no_bus PROPERTIES LABELS u
 
 # Networked: fusion starts late, after the first keyframes went to nobody; it asks for them
 # again and the real-time episode completes on every keyframe, with no fallback.
-add_test(NAME networked.late_fusion_start_recovers_every_keyframe
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/run_in_netns.sh
-                 ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/late_start_test.py
-                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
-         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(networked.late_fusion_start_recovers_every_keyframe PROPERTIES
-  LABELS networked TIMEOUT 180 RUN_SERIAL TRUE)
+aurora_netns_py_test(networked.late_fusion_start_recovers_every_keyframe integration/late_start_test.py "networked" 180)
 
 # Faults: messages dropped (10 %), or dropped, duplicated and reordered (1 % each), on every
 # channel of every service of a real-time episode: it completes, F@5 within 5 % of clean.
-add_test(NAME faults.dropped_duplicated_reordered_messages
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/run_in_netns.sh
-                 ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/faults_test.py
-                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
-         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(faults.dropped_duplicated_reordered_messages PROPERTIES
-  LABELS "faults;networked" TIMEOUT 300 RUN_SERIAL TRUE)
+aurora_netns_py_test(faults.dropped_duplicated_reordered_messages integration/faults_test.py "faults;networked" 300)
 
 # The launcher package's parser and exec-word expansion, tested on the modules directly.
 foreach(t pmd exec_words)
@@ -95,3 +82,9 @@ foreach(t pmd exec_words)
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
   set_tests_properties(procman.${t} PROPERTIES LABELS "procman;unit" TIMEOUT 60)
 endforeach()
+
+# Every C++ source is formatted by the project's .clang-format.
+add_test(NAME architecture.sources_are_formatted
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/architecture/format_test.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(architecture.sources_are_formatted PROPERTIES LABELS unit TIMEOUT 120
+                     SKIP_RETURN_CODE 77)

@@ -20,9 +20,11 @@ int64_t ReadFingerprint(const void* data, int size) {
 Bus::Bus(lcm::LCM* lcm, BusOptions options) : lcm_(lcm), options_(std::move(options)) {
   if (options_.faults.any()) {
     faults_ = std::make_unique<FaultInjector>(options_.faults, options_.owner);
-    std::fprintf(stderr, "[%s] fault injection on every publication: drop %.3f, duplicate %.3f, reorder %.3f\n",
-                 options_.owner.c_str(), options_.faults.drop, options_.faults.duplicate,
-                 options_.faults.reorder);
+    std::fprintf(
+        stderr,
+        "[%s] fault injection on every publication: drop %.3f, duplicate %.3f, reorder %.3f\n",
+        options_.owner.c_str(), options_.faults.drop, options_.faults.duplicate,
+        options_.faults.reorder);
   }
 }
 
@@ -49,7 +51,8 @@ bool Bus::PublishRaw(const std::string& channel, const void* data, int size) {
     counters_.injected_duplicates = faults_->duplicated();
     counters_.injected_reorders = faults_->reordered();
     bool ok = true;
-    for (const FaultInjector::Message& m : out) ok = SendRaw(m.channel, m.bytes.data(), static_cast<int>(m.bytes.size())) && ok;
+    for (const FaultInjector::Message& m : out)
+      ok = SendRaw(m.channel, m.bytes.data(), static_cast<int>(m.bytes.size())) && ok;
     return ok;
   }
   return SendRaw(channel, data, size);
@@ -66,8 +69,7 @@ bool Bus::SendRaw(const std::string& channel, const void* data, int size) {
 }
 
 // Called from inside LCM's C frames: nothing may escape.
-void Bus::Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel,
-                   Subscription* sub) {
+void Bus::Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel, Subscription* sub) {
   Bus* bus = sub->bus;
   ++bus->counters_.received;
   try {
@@ -91,7 +93,8 @@ void Bus::OnDecodeFailure(Subscription* sub, const std::string& why, int size) {
   last_error_ = "dropped a message on " + sub->channel + " (" + sub->type_name + "): " + why;
   const double now_s = MonotonicSeconds();
   if (now_s - sub->last_log_s >= options_.decode_error_log_interval_s) {
-    std::fprintf(stderr, "[%s] dropped %lld undecodable message(s) on %s (%s); last: %d bytes, %s\n",
+    std::fprintf(stderr,
+                 "[%s] dropped %lld undecodable message(s) on %s (%s); last: %d bytes, %s\n",
                  options_.owner.c_str(), static_cast<long long>(sub->failures_since_log),
                  sub->channel.c_str(), sub->type_name.c_str(), size, why.c_str());
     sub->failures_since_log = 0;

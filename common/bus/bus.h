@@ -1,22 +1,20 @@
 #pragma once
 
-#include "common/wire/wire_only.h"
-
 #include <cstdint>
 #include <functional>
+#include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include <lcm/lcm-cpp.hpp>
-
 #include "common/bus/fault_injection.h"
+#include "common/wire/wire_only.h"
 
 namespace aurora::bus {
 
 struct BusCounters {
-  int64_t received = 0;            // messages that reached a subscription
-  int64_t handled = 0;             // decoded and handled without an exception
+  int64_t received = 0;  // messages that reached a subscription
+  int64_t handled = 0;   // decoded and handled without an exception
   int64_t published = 0;
   int64_t publish_failures = 0;
   int64_t decode_failures = 0;     // dropped: truncated, garbage, wrong type
@@ -81,7 +79,6 @@ class Bus {
                        Subscription* sub);
   void OnDecodeFailure(Subscription* sub, const std::string& why, int size);
   void OnHandlerException(const Subscription& sub, const std::string& what);
-
 
   lcm::LCM* lcm_;
   BusOptions options_;

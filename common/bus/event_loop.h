@@ -1,14 +1,13 @@
 #pragma once
 
-#include "common/wire/wire_only.h"
-
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <string>
 
-#include <lcm/lcm-cpp.hpp>
+#include "common/wire/wire_only.h"
 
 namespace aurora::bus {
 

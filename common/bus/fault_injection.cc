@@ -26,7 +26,8 @@ FaultSpec ParseFaultSpec(const std::string& text) {
       continue;
     }
     if (!(v >= 0 && v <= 1)) {
-      throw std::invalid_argument("fault spec '" + text + "': " + key + " must be a probability in [0, 1]");
+      throw std::invalid_argument("fault spec '" + text + "': " + key +
+                                  " must be a probability in [0, 1]");
     }
     if (key == "drop") {
       spec.drop = v;
@@ -55,8 +56,8 @@ FaultSpec FaultSpecFromEnvironment() {
 FaultInjector::FaultInjector(const FaultSpec& spec, const std::string& salt)
     : spec_(spec), rng_(spec.seed ^ std::hash<std::string>()(salt)) {}
 
-std::vector<FaultInjector::Message> FaultInjector::Apply(const std::string& channel, const void* data,
-                                                         int size) {
+std::vector<FaultInjector::Message> FaultInjector::Apply(const std::string& channel,
+                                                         const void* data, int size) {
   std::uniform_real_distribution<double> u(0, 1);
   const auto* b = static_cast<const uint8_t*>(data);
   Message msg{channel, std::vector<uint8_t>(b, b + size)};

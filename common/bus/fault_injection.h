@@ -1,11 +1,11 @@
 #pragma once
 
-#include "common/wire/wire_only.h"
-
 #include <cstdint>
 #include <random>
 #include <string>
 #include <vector>
+
+#include "common/wire/wire_only.h"
 
 namespace aurora::bus {
 

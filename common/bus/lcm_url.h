@@ -1,8 +1,8 @@
 #pragma once
 
-#include "common/wire/wire_only.h"
-
 #include <string>
+
+#include "common/wire/wire_only.h"
 
 namespace aurora::bus {
 

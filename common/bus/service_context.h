@@ -1,12 +1,11 @@
 #pragma once
 
-#include "common/wire/wire_only.h"
-
 #include <string>
 
 #include "common/bus/bus.h"
 #include "common/bus/event_loop.h"
 #include "common/bus/status_reporter.h"
+#include "common/wire/wire_only.h"
 
 namespace aurora::bus {
 

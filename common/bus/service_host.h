@@ -1,16 +1,14 @@
 #pragma once
 
-#include "common/wire/wire_only.h"
-
-#include <string>
-
 #include <lcm/lcm-cpp.hpp>
+#include <string>
 
 #include "common/bus/bus.h"
 #include "common/bus/event_loop.h"
 #include "common/bus/service_context.h"
 #include "common/bus/status_reporter.h"
 #include "common/config/config_loader.h"
+#include "common/wire/wire_only.h"
 
 namespace aurora::bus {
 

@@ -1,12 +1,9 @@
 #pragma once
 
-#include "common/wire/wire_only.h"
-
 #include <cstdio>
 #include <exception>
-#include <string>
-
 #include <lcm/lcm-cpp.hpp>
+#include <string>
 
 #include "common/bus/allocator_tuning.h"
 #include "common/bus/bus.h"
@@ -14,6 +11,7 @@
 #include "common/bus/lcm_url.h"
 #include "common/bus/service_host.h"
 #include "common/config/config_loader.h"
+#include "common/wire/wire_only.h"
 
 namespace aurora::bus {
 
@@ -70,8 +68,8 @@ int ServiceMain(int argc, char** argv, const ServiceMainSpec& spec) {
   try {
     ServiceHost<Service, Options> host(&lcm, &loop, spec.name, args.config_path, options);
     loop.StopOnSignals();
-    std::fprintf(stderr, "%s: running on %s (config %s)\n", program.c_str(),
-                 args.lcm_url.c_str(), args.config_path.c_str());
+    std::fprintf(stderr, "%s: running on %s (config %s)\n", program.c_str(), args.lcm_url.c_str(),
+                 args.config_path.c_str());
     host.status.PublishNow();
     loop.Run();
     host.status.SetStopping();

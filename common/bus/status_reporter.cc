@@ -44,7 +44,7 @@ void StatusReporter::PublishNow() {
 
   const bool degraded = msg.decode_failures > 0 || msg.handler_exceptions > 0 ||
                         c.publish_failures > 0 || !last_service_error_.empty();
-  msg.state = stopping_   ? aurora::service_status_t::STATE_STOPPING
+  msg.state = stopping_  ? aurora::service_status_t::STATE_STOPPING
               : degraded ? aurora::service_status_t::STATE_DEGRADED
                          : aurora::service_status_t::STATE_RUNNING;
 

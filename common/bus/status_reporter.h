@@ -1,13 +1,12 @@
 #pragma once
 
-#include "common/wire/wire_only.h"
-
 #include <cstdint>
 #include <map>
 #include <string>
 
 #include "common/bus/bus.h"
 #include "common/bus/event_loop.h"
+#include "common/wire/wire_only.h"
 
 namespace aurora::bus {
 

@@ -1,15 +1,15 @@
 #include "common/config/config_loader.h"
 
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
 #include <cmath>
 #include <fstream>
 #include <limits>
 #include <regex>
 #include <sstream>
 #include <vector>
-
-#include <google/protobuf/descriptor.h>
-#include <google/protobuf/io/tokenizer.h>
-#include <google/protobuf/text_format.h>
 
 #include "common/proto/field_rules.pb.h"
 
@@ -134,9 +134,9 @@ class RuleChecker {
   const std::vector<std::string>& errors() const { return errors_; }
 
  private:
-  void CheckValue(const pb::Message& msg, const pb::FieldDescriptor& field,
-                  const FieldRule& rule, const pb::TextFormat::ParseInfoTree* tree,
-                  const std::string& name, int index, int parent_line) {
+  void CheckValue(const pb::Message& msg, const pb::FieldDescriptor& field, const FieldRule& rule,
+                  const pb::TextFormat::ParseInfoTree* tree, const std::string& name, int index,
+                  int parent_line) {
     int line = parent_line;
     if (tree != nullptr) {
       const pb::TextFormat::ParseLocation loc = tree->GetLocation(&field, index);
@@ -162,8 +162,7 @@ class RuleChecker {
     }
     if (!IsNumeric(field) || (!rule.has_min() && !rule.has_max())) return;
     const double v = NumericValue(msg, field, index);
-    if (std::isnan(v) || (rule.has_min() && v < rule.min()) ||
-        (rule.has_max() && v > rule.max())) {
+    if (std::isnan(v) || (rule.has_min() && v < rule.min()) || (rule.has_max() && v > rule.max())) {
       Error(line, "field '" + name + "' = " + FormatNumber(v) + " is out of range (" +
                       Allowed(field, rule) + ")");
     }

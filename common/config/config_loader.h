@@ -1,10 +1,10 @@
 #pragma once
 
+#include <google/protobuf/message.h>
+
 #include <memory>
 #include <stdexcept>
 #include <string>
-
-#include <google/protobuf/message.h>
 
 namespace aurora::config {
 

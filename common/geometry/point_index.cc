@@ -1,10 +1,9 @@
 #include "common/geometry/point_index.h"
 
-#include <nanoflann.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <nanoflann.hpp>
 
 namespace aurora::geometry {
 namespace {

@@ -11,7 +11,7 @@ namespace aurora::mesh {
 // An object to reconstruct: its closed mesh in the object frame O (origin at the centre of
 // its bounding box) and the seed of its procedural texture.
 struct ObjectModel {
-  std::string name;          // "cube", ... or the file path
+  std::string name;  // "cube", ... or the file path
   TriangleMesh mesh;
   uint32_t texture_seed = 0;
 };

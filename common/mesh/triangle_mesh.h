@@ -1,11 +1,10 @@
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 namespace aurora::mesh {
 
@@ -26,10 +25,10 @@ struct TriangleMesh {
 struct MeshStats {
   Eigen::AlignedBox3f box;
   double area_m2 = 0;
-  double volume_m3 = 0;     // signed: > 0 when the triangles face outwards
-  int boundary_edges = 0;    // edges used by one triangle
-  int nonmanifold_edges = 0; // edges used by three or more
-  bool closed = false;       // every edge shared by exactly two triangles
+  double volume_m3 = 0;       // signed: > 0 when the triangles face outwards
+  int boundary_edges = 0;     // edges used by one triangle
+  int nonmanifold_edges = 0;  // edges used by three or more
+  bool closed = false;        // every edge shared by exactly two triangles
 };
 
 MeshStats ComputeStats(const TriangleMesh& mesh);

@@ -23,7 +23,7 @@ constexpr double kLinkLength_m[3] = {0.045, 0.030, 0.025};
 // its middle; never more than a share of the object's radius, so it still reaches it.
 constexpr double kThumbOffset_m = 0.024;
 constexpr double kThumbOffsetMaxFraction = 0.45;
-constexpr double kClearance_m = 0.005;    // between the palm and the object's bounding sphere
+constexpr double kClearance_m = 0.005;  // between the palm and the object's bounding sphere
 
 // Fingertips press to this share of the bounding radius: a grasp touches a non-spherical
 // object inside its bounding sphere (a cube's upper edges lie at 0.82 r).
@@ -102,7 +102,10 @@ HandModel::HandModel(double object_radius_m) : object_radius_m_(object_radius_m)
   // Fingers at +x, -x and +y, the thumb at -y (facing the camera) and off-centre.
   const double root = palm_half_side_m_ - kRootInset_m * s;
   const Eigen::Vector3d roots[kNumFingers] = {
-      {root, 0, 0}, {-root, 0, 0}, {0, root, 0}, {std::min(kThumbOffset_m * s, kThumbOffsetMaxFraction * object_radius_m), -root, 0}};
+      {root, 0, 0},
+      {-root, 0, 0},
+      {0, root, 0},
+      {std::min(kThumbOffset_m * s, kThumbOffsetMaxFraction * object_radius_m), -root, 0}};
   const Eigen::Vector3d inward[kNumFingers] = {-Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitX(),
                                                -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitY()};
   for (int f = 0; f < kNumFingers; ++f) {

@@ -1,10 +1,9 @@
 #pragma once
 
-#include <cstdint>
-#include <random>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
+#include <random>
 
 #include "common/sim/hand_model.h"
 

@@ -1,9 +1,8 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <string>
-
-#include <Eigen/Geometry>
 
 #include "common/mesh/object_library.h"
 #include "common/proto/sim_scene.pb.h"

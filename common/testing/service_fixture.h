@@ -1,12 +1,12 @@
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <functional>
+#include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
 
 #include "common/bus/bus.h"
 #include "common/bus/channels.h"
@@ -32,13 +32,14 @@ class ServiceFixture : public ::testing::Test {
         loop_(&lcm_) {}
 
   // Parses `config_text` strictly (as a file in `config_dir`) and constructs the service.
-  void Start(const std::string& config_text, const std::string& config_dir = AURORA_TEST_CONFIG_DIR) {
+  void Start(const std::string& config_text,
+             const std::string& config_dir = AURORA_TEST_CONFIG_DIR) {
     ASSERT_TRUE(lcm_.good());
     config::ParseConfigText(config_text, config_dir + "/inline.pbtxt", &options_);
     status_ = std::make_unique<bus::StatusReporter>("dut", 1.0, &service_bus_, &loop_);
     dut_ = std::make_unique<Service>(
-        options_, bus::ServiceContext{config_dir + "/inline.pbtxt", &service_bus_, &loop_,
-                                      status_.get()});
+        options_,
+        bus::ServiceContext{config_dir + "/inline.pbtxt", &service_bus_, &loop_, status_.get()});
   }
 
   // Every message of type M published on `channel` from now on.

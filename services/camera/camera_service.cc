@@ -6,9 +6,9 @@
 #include "common/bus/channels.h"
 #include "common/clock/clock.h"
 #include "common/config/config_loader.h"
+#include "common/sim/sim_scene.h"
 #include "common/wire/image_wire.h"
 #include "common/wire/pose_wire.h"
-#include "common/sim/sim_scene.h"
 
 namespace aurora::camera {
 
@@ -43,10 +43,10 @@ aurora::rgbd_frame_t ToLcm(const CameraFrame& frame, const std::string& camera_i
   msg.source = source;
   ToLcm(frame.camera, utime, &msg.color_intrinsics);
   msg.depth_intrinsics = msg.color_intrinsics;
-  msg.color = wire::EncodeRgb(frame.color,
-                               compressed ? aurora::image_t::COMPRESSION_JPEG
-                                          : aurora::image_t::COMPRESSION_NONE,
-                               utime, jpeg_quality);
+  msg.color = wire::EncodeRgb(
+      frame.color,
+      compressed ? aurora::image_t::COMPRESSION_JPEG : aurora::image_t::COMPRESSION_NONE, utime,
+      jpeg_quality);
   const int8_t lossless =
       compressed ? aurora::image_t::COMPRESSION_PNG : aurora::image_t::COMPRESSION_NONE;
   msg.depth = wire::EncodeDepth(frame.depth, lossless, utime);

@@ -3,6 +3,6 @@
 
 int main(int argc, char** argv) {
   return aurora::bus::ServiceMain<aurora::fusion::FusionService, aurora::config::FusionOptions>(
-      argc, argv, {"fusion", "keyframes into the fused cloud on AURORA_FUSED_CLOUD",
-                   "fusion.pbtxt"});
+      argc, argv,
+      {"fusion", "keyframes into the fused cloud on AURORA_FUSED_CLOUD", "fusion.pbtxt"});
 }

@@ -5,9 +5,9 @@
 #include <sstream>
 
 #include "common/bus/channels.h"
-#include "common/wire/axis_wire.h"
 #include "common/clock/clock.h"
 #include "common/config/config_loader.h"
+#include "common/wire/axis_wire.h"
 #include "common/wire/pose_wire.h"
 
 namespace aurora::hand {

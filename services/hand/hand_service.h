@@ -11,8 +11,8 @@
 #include "aurora/service_status_t.hpp"
 #include "common/bus/service_context.h"
 #include "services/hand/core/hand_backend.h"
-#include "services/hand/proto/hand_options.pb.h"
 #include "services/hand/core/safety_layer.h"
+#include "services/hand/proto/hand_options.pb.h"
 
 namespace aurora::hand {
 
@@ -92,8 +92,8 @@ class HandService {
 
   // LOCKSTEP.
   int64_t tick_ = -1;
-  bool acked_ = false;    // the last published tick was consumed (or given up)
-  bool pending_ = false;  // a command or e-stop event since the last published tick
+  bool acked_ = false;                 // the last published tick was consumed (or given up)
+  bool pending_ = false;               // a command or e-stop event since the last published tick
   std::set<std::string> waiting_for_;  // start_after services not heard from yet
 
   int64_t& commands_received_;

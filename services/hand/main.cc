@@ -3,6 +3,6 @@
 
 int main(int argc, char** argv) {
   return aurora::bus::ServiceMain<aurora::hand::HandService, aurora::config::HandOptions>(
-      argc, argv, {"hand", "hand state on AURORA_HAND_STATE, commands on AURORA_HAND_CMD",
-                   "hand.pbtxt"});
+      argc, argv,
+      {"hand", "hand state on AURORA_HAND_STATE, commands on AURORA_HAND_CMD", "hand.pbtxt"});
 }

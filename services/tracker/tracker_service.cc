@@ -92,8 +92,8 @@ TrackerService::TrackerService(const config::TrackerOptions& options,
     const sim::SimScene scene = sim::LoadSimScene(config::ResolveConfigPath(
         context.config_path, options_.segmentation().hand_sim_scene_file()));
     hand_model_ = std::make_unique<sim::HandModel>(scene.object_radius_m);
-    segmentation_ = std::make_unique<Segmentation>(options_.segmentation(), rig_.camera,
-                                                   rig_.X_WC, hand_model_.get());
+    segmentation_ = std::make_unique<Segmentation>(options_.segmentation(), rig_.camera, rig_.X_WC,
+                                                   hand_model_.get());
     context_.bus->Subscribe<aurora::hand_state_t>(
         channels::kHandState, [this](const aurora::hand_state_t& s) { OnHandState(s); });
   }

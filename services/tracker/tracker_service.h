@@ -78,7 +78,7 @@ class TrackerService {
   KeyframeFilter keyframe_filter_;
   FrameSequenceMonitor sequence_;
   std::map<int32_t, aurora::keyframe_t> pool_;  // by keyframe id: the last ones sent
-  std::unique_ptr<sim::HandModel> hand_model_;   // SEGMENTATION only
+  std::unique_ptr<sim::HandModel> hand_model_;  // SEGMENTATION only
   std::unique_ptr<Segmentation> segmentation_;  // SEGMENTATION only
   std::deque<HandJoints> hand_states_;          // the latest, oldest first
   std::array<int64_t, 1001> iou_histogram_{};   // frames by IoU in thousandths

@@ -1,9 +1,9 @@
 #include "common/bus/bus.h"
 
+#include <gtest/gtest.h>
+
 #include <stdexcept>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "aurora/hand_command_t.hpp"
 #include "aurora/service_status_t.hpp"
@@ -38,8 +38,8 @@ class BusTest : public ::testing::Test {
 
 TEST_F(BusTest, TypedRoundTripOnMemq) {
   std::vector<aurora::hand_command_t> got;
-  dut_.Subscribe<aurora::hand_command_t>(channels::kHandCommand,
-                                         [&](const aurora::hand_command_t& c) { got.push_back(c); });
+  dut_.Subscribe<aurora::hand_command_t>(
+      channels::kHandCommand, [&](const aurora::hand_command_t& c) { got.push_back(c); });
   ASSERT_TRUE(dut_.Publish(channels::kHandCommand, Command(3)));
   ASSERT_TRUE(SpinUntilReceived(1));
   ASSERT_EQ(got.size(), 1u);
@@ -55,7 +55,8 @@ TEST_F(BusTest, TruncatedAndGarbageAreDroppedAndCountedAndTheBusGoesOn) {
                                          [&](const aurora::hand_command_t&) { ++handled; });
   std::vector<uint8_t> bytes = testing::Encode(Command(1));
   // Truncated: a valid fingerprint, the body cut short.
-  ASSERT_TRUE(dut_.PublishRaw(channels::kHandCommand, bytes.data(), static_cast<int>(bytes.size()) - 3));
+  ASSERT_TRUE(
+      dut_.PublishRaw(channels::kHandCommand, bytes.data(), static_cast<int>(bytes.size()) - 3));
   // Garbage: random bytes.
   std::vector<uint8_t> garbage(100);
   for (size_t i = 0; i < garbage.size(); ++i) garbage[i] = static_cast<uint8_t>(i * 37 + 11);
@@ -65,7 +66,8 @@ TEST_F(BusTest, TruncatedAndGarbageAreDroppedAndCountedAndTheBusGoesOn) {
   // Trailing bytes after a valid message.
   std::vector<uint8_t> longer = bytes;
   longer.push_back(0);
-  ASSERT_TRUE(dut_.PublishRaw(channels::kHandCommand, longer.data(), static_cast<int>(longer.size())));
+  ASSERT_TRUE(
+      dut_.PublishRaw(channels::kHandCommand, longer.data(), static_cast<int>(longer.size())));
   // And a good one afterwards.
   ASSERT_TRUE(dut_.Publish(channels::kHandCommand, Command(2)));
   ASSERT_TRUE(SpinUntilReceived(5));
@@ -89,10 +91,12 @@ TEST_F(BusTest, WrongTypeOnAChannelIsAFingerprintMismatch) {
 
 TEST_F(BusTest, HandlerExceptionIsCaughtCountedAndReported) {
   int calls = 0;
-  dut_.Subscribe<aurora::hand_command_t>(channels::kHandCommand, [&](const aurora::hand_command_t& c) {
-    ++calls;
-    if (c.seq == 1) throw std::runtime_error("boom in handler");
-  });
+  dut_.Subscribe<aurora::hand_command_t>(channels::kHandCommand,
+                                         [&](const aurora::hand_command_t& c) {
+                                           ++calls;
+                                           if (c.seq == 1)
+                                             throw std::runtime_error("boom in handler");
+                                         });
   ASSERT_TRUE(dut_.Publish(channels::kHandCommand, Command(1)));
   ASSERT_TRUE(dut_.Publish(channels::kHandCommand, Command(2)));
   ASSERT_TRUE(SpinUntilReceived(2));

@@ -1,9 +1,9 @@
 #include "common/config/config_loader.h"
 
-#include <fstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <fstream>
 
 #include "common/config/rig_calibration.h"
 #include "services/hand/proto/hand_options.pb.h"
@@ -34,7 +34,7 @@ TEST(ConfigLoaderTest, AcceptsAGoodConfigAndAppliesDefaults) {
   ParseConfigText(kGood, "hand.pbtxt", &options);
   EXPECT_EQ(options.backend(), HandOptions::SIM);
   EXPECT_DOUBLE_EQ(options.segment_duration_s(), 6.0);
-  EXPECT_DOUBLE_EQ(options.command_stale_s(), 1.0);             // proto default
+  EXPECT_DOUBLE_EQ(options.command_stale_s(), 1.0);              // proto default
   EXPECT_DOUBLE_EQ(options.service().heartbeat_rate_hz(), 2.0);  // nested default
 }
 
@@ -70,15 +70,16 @@ TEST(ConfigLoaderTest, MissingRequiredEnumListsTheAllowedValues) {
 
 TEST(ConfigLoaderTest, OutOfRangeNamesLineFieldValueAndRange) {
   const std::string e = ErrorOf("backend: SIM\ncontrol_rate_hz: 30\nsegment_duration_s: 600\n");
-  EXPECT_EQ(e, "hand.pbtxt:3: field 'segment_duration_s' = 600 is out of range "
-               "(allowed range [0.5, 60] s)");
+  EXPECT_EQ(e,
+            "hand.pbtxt:3: field 'segment_duration_s' = 600 is out of range "
+            "(allowed range [0.5, 60] s)");
 }
 
 TEST(ConfigLoaderTest, OutOfRangeInANestedMessageNamesThePath) {
-  const std::string e =
-      ErrorOf(std::string(kGood) + "service {\n  heartbeat_rate_hz: 0.5\n}\n");
-  EXPECT_EQ(e, "hand.pbtxt:5: field 'service.heartbeat_rate_hz' = 0.5 is out of range "
-               "(allowed range [1, 100] Hz)");
+  const std::string e = ErrorOf(std::string(kGood) + "service {\n  heartbeat_rate_hz: 0.5\n}\n");
+  EXPECT_EQ(e,
+            "hand.pbtxt:5: field 'service.heartbeat_rate_hz' = 0.5 is out of range "
+            "(allowed range [1, 100] Hz)");
 }
 
 TEST(ConfigLoaderTest, AllErrorsAreReportedTogether) {
@@ -136,9 +137,12 @@ std::string RigErrorOf(const std::string& text) {
 
 std::string RigText(const std::string& q, double cx) {
   return "camera_id: \"k\"\n"
-         "X_WC { p_m { x: 0 y: 0 z: 0 } q { " + q + " } }\n"
+         "X_WC { p_m { x: 0 y: 0 z: 0 } q { " +
+         q +
+         " } }\n"
          "intrinsics { width_px: 640 height_px: 576 fx_px: 504 fy_px: 504 cx_px: " +
-         std::to_string(cx) + " cy_px: 326 }\n"
+         std::to_string(cx) +
+         " cy_px: 326 }\n"
          "depth_min_m: 0.5\ndepth_max_m: 3.86\n";
 }
 

@@ -1,12 +1,12 @@
 #include "common/bus/fault_injection.h"
 
-#include <cstdlib>
-#include <stdexcept>
-#include <string>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cstdlib>
 #include <lcm/lcm-cpp.hpp>
+#include <stdexcept>
+#include <string>
 
 #include "aurora/hand_command_t.hpp"
 #include "common/bus/bus.h"
@@ -24,11 +24,14 @@ TEST(FaultSpecTest, ParsesEveryFaultAndRefusesWhatIsWrongByName) {
   EXPECT_TRUE(s.any());
   EXPECT_FALSE(ParseFaultSpec("").any());
   EXPECT_THAT([] { ParseFaultSpec("drop=2"); },
-              ::testing::ThrowsMessage<std::invalid_argument>(::testing::HasSubstr("drop must be a probability")));
+              ::testing::ThrowsMessage<std::invalid_argument>(
+                  ::testing::HasSubstr("drop must be a probability")));
   EXPECT_THAT([] { ParseFaultSpec("loss=0.1"); },
-              ::testing::ThrowsMessage<std::invalid_argument>(::testing::HasSubstr("unknown fault 'loss'")));
+              ::testing::ThrowsMessage<std::invalid_argument>(
+                  ::testing::HasSubstr("unknown fault 'loss'")));
   EXPECT_THAT([] { ParseFaultSpec("drop=x"); },
-              ::testing::ThrowsMessage<std::invalid_argument>(::testing::HasSubstr("'drop=x' is not NAME=NUMBER")));
+              ::testing::ThrowsMessage<std::invalid_argument>(
+                  ::testing::HasSubstr("'drop=x' is not NAME=NUMBER")));
 }
 
 TEST(FaultInjectorTest, DropsDuplicatesAndReordersAtTheConfiguredRatesSeeded) {

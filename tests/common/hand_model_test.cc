@@ -1,8 +1,8 @@
 #include "common/sim/hand_model.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "common/geometry/angles.h"
 #include "common/mesh/object_library.h"

@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include "services/fusion/core/hole_filling.h"
 #include "common/mesh/triangle_mesh.h"
+#include "services/fusion/core/hole_filling.h"
 
 namespace aurora::mesh {
 namespace {

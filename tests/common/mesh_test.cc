@@ -18,13 +18,13 @@
 #include <utility>
 #include <vector>
 
-#include "services/fusion/core/hole_filling.h"
 #include "common/geometry/angles.h"
 #include "common/mesh/mesh_io.h"
 #include "common/mesh/object_library.h"
-#include "services/camera/core/solid_texture.h"
 #include "common/mesh/surface_sampling.h"
 #include "common/mesh/triangle_mesh.h"
+#include "services/camera/core/solid_texture.h"
+#include "services/fusion/core/hole_filling.h"
 
 namespace aurora::mesh {
 namespace {

@@ -1,10 +1,10 @@
 #include "common/sim/object_motion.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "common/geometry/angles.h"
 

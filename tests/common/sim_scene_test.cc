@@ -1,13 +1,12 @@
 #include "common/sim/sim_scene.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <fstream>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "common/config/config_loader.h"
 #include "common/mesh/mesh_io.h"
@@ -47,8 +46,8 @@ TEST_F(SimSceneTest, AUserMeshIsFoundRelativeToTheSceneFileAndScaled) {
   for (Eigen::Vector3f& v : bar.vertices) v = v.cwiseProduct(Eigen::Vector3f(1.6f, 0.4f, 0.2f));
   mkdir((dir_ + "/meshes").c_str(), 0755);
   mesh::SaveMeshPly(dir_ + "/meshes/bar.ply", bar);
-  const SimScene s = LoadSimScene(
-      Write("scene.pbtxt", "object: \"meshes/bar.ply\"\nobject_size_m: 0.1\n"));
+  const SimScene s =
+      LoadSimScene(Write("scene.pbtxt", "object: \"meshes/bar.ply\"\nobject_size_m: 0.1\n"));
   const Eigen::AlignedBox3f box = mesh::ComputeStats(s.object.mesh).box;
   EXPECT_NEAR(box.sizes().maxCoeff(), 0.1, 1e-6);
   EXPECT_NEAR(box.sizes().minCoeff(), 0.1 / 8, 1e-6);

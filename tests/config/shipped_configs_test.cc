@@ -1,11 +1,10 @@
 // Every file in config/ loads strictly, as the type its proto-message header names, and
 // every service's default config is of the type that service expects.
 #include <dirent.h>
+#include <gtest/gtest.h>
 
 #include <map>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "common/config/config_loader.h"
 #include "common/config/rig_calibration.h"

@@ -1,12 +1,12 @@
 #include "eval/episode_record.h"
 
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
+#include <string>
 
 #include "aurora/hand_state_t.hpp"
 #include "common/bus/channels.h"
@@ -27,9 +27,9 @@ aurora::point_cloud_t Cloud(int64_t utime, int points) {
 TEST(EpisodeRecorderTest, TheTimelineHoldsTheLatestCloudByItsUtimeNotByArrival) {
   EpisodeRecorder dut_;
   dut_.OnHandState(100 * kS);
-  dut_.OnCloud(Cloud(100 * kS + kS / 2, 1));   // covers up to 0.5 s
-  dut_.OnCloud(Cloud(102 * kS, 2));            // exactly at 2 s: counts for second 2
-  dut_.OnCloud(Cloud(102 * kS + 1, 3));        // just after
+  dut_.OnCloud(Cloud(100 * kS + kS / 2, 1));  // covers up to 0.5 s
+  dut_.OnCloud(Cloud(102 * kS, 2));           // exactly at 2 s: counts for second 2
+  dut_.OnCloud(Cloud(102 * kS + 1, 3));       // just after
   dut_.OnHandState(104 * kS);
   dut_.OnEpisodeStop(4);
   const EpisodeRecord r = dut_.Finish();

@@ -1,8 +1,8 @@
 #include "eval/episode_runner.h"
 
-#include <cstdlib>
-
 #include <gtest/gtest.h>
+
+#include <cstdlib>
 
 #include "eval/metrics.h"
 
@@ -25,9 +25,9 @@ TEST(EpisodeRunnerTest, ASeededInProcessEpisodeIsDeterministicAndEndsWithAMesh) 
   const EpisodeRecord a = RunInProcess(Spec(mkdtemp(t1)));
   const EpisodeRecord b = RunInProcess(Spec(mkdtemp(t2)));
   ASSERT_TRUE(a.finished && b.finished);
-  ASSERT_EQ(a.plans.size(), 1u);  // one segment: the first action, then the budget
+  ASSERT_EQ(a.plans.size(), 1u);           // one segment: the first action, then the budget
   EXPECT_EQ(a.plans[0].chosen_action, 3);  // +z first (Z-X-Y-Z-X)
-  EXPECT_EQ(a.cloud.p_m, b.cloud.p_m);  // identical clouds
+  EXPECT_EQ(a.cloud.p_m, b.cloud.p_m);     // identical clouds
   EXPECT_EQ(a.mesh.vertex_m, b.mesh.vertex_m);
   EXPECT_GT(a.keyframes, 5);
   EXPECT_EQ(a.frames_missing, 0);

@@ -1,8 +1,8 @@
 #include "eval/metrics.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "common/mesh/object_library.h"
 #include "common/mesh/surface_sampling.h"

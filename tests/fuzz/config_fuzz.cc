@@ -32,13 +32,27 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1 || size > (1 << 16)) return 0;
   const std::string text(reinterpret_cast<const char*>(data + 1), size - 1);
   switch (data[0] % 7) {
-    case 0: Parse<aurora::config::CameraOptions>(text); break;
-    case 1: Parse<aurora::config::HandOptions>(text); break;
-    case 2: Parse<aurora::config::TrackerOptions>(text); break;
-    case 3: Parse<aurora::config::FusionOptions>(text); break;
-    case 4: Parse<aurora::config::PlannerOptions>(text); break;
-    case 5: Parse<aurora::config::RigCalibration>(text); break;
-    default: Parse<aurora::config::SimSceneOptions>(text); break;
+    case 0:
+      Parse<aurora::config::CameraOptions>(text);
+      break;
+    case 1:
+      Parse<aurora::config::HandOptions>(text);
+      break;
+    case 2:
+      Parse<aurora::config::TrackerOptions>(text);
+      break;
+    case 3:
+      Parse<aurora::config::FusionOptions>(text);
+      break;
+    case 4:
+      Parse<aurora::config::PlannerOptions>(text);
+      break;
+    case 5:
+      Parse<aurora::config::RigCalibration>(text);
+      break;
+    default:
+      Parse<aurora::config::SimSceneOptions>(text);
+      break;
   }
   return 0;
 }

@@ -61,10 +61,12 @@ template <class M>
 void Decode(const uint8_t* data, size_t size) {
   std::vector<uint8_t> bytes(8 + size);
   const int64_t hash = M::getHash();
-  for (int i = 0; i < 8; ++i) bytes[i] = static_cast<uint8_t>(static_cast<uint64_t>(hash) >> (56 - 8 * i));
+  for (int i = 0; i < 8; ++i)
+    bytes[i] = static_cast<uint8_t>(static_cast<uint64_t>(hash) >> (56 - 8 * i));
   if (size > 0) std::memcpy(bytes.data() + 8, data, size);
   M msg;
-  if (aurora::bus::DecodeMessage(bytes.data(), static_cast<int>(bytes.size()), &msg).empty()) Also(msg);
+  if (aurora::bus::DecodeMessage(bytes.data(), static_cast<int>(bytes.size()), &msg).empty())
+    Also(msg);
 }
 
 }  // namespace
@@ -75,22 +77,54 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   ++data;
   --size;
   switch (which % 16) {
-    case 0: Decode<aurora::pose_t>(data, size); break;
-    case 1: Decode<aurora::camera_intrinsics_t>(data, size); break;
-    case 2: Decode<aurora::image_t>(data, size); break;
-    case 3: Decode<aurora::rgbd_frame_t>(data, size); break;
-    case 4: Decode<aurora::object_pose_t>(data, size); break;
-    case 5: Decode<aurora::keyframe_t>(data, size); break;
-    case 6: Decode<aurora::point_cloud_t>(data, size); break;
-    case 7: Decode<aurora::mesh_t>(data, size); break;
-    case 8: Decode<aurora::plan_record_t>(data, size); break;
-    case 9: Decode<aurora::hand_command_t>(data, size); break;
-    case 10: Decode<aurora::hand_state_t>(data, size); break;
-    case 11: Decode<aurora::episode_control_t>(data, size); break;
-    case 12: Decode<aurora::service_status_t>(data, size); break;
-    case 13: Decode<aurora::keyframe_request_t>(data, size); break;
-    case 14: Decode<aurora::cloud_request_t>(data, size); break;
-    default: Decode<aurora::image_t>(data, size); break;
+    case 0:
+      Decode<aurora::pose_t>(data, size);
+      break;
+    case 1:
+      Decode<aurora::camera_intrinsics_t>(data, size);
+      break;
+    case 2:
+      Decode<aurora::image_t>(data, size);
+      break;
+    case 3:
+      Decode<aurora::rgbd_frame_t>(data, size);
+      break;
+    case 4:
+      Decode<aurora::object_pose_t>(data, size);
+      break;
+    case 5:
+      Decode<aurora::keyframe_t>(data, size);
+      break;
+    case 6:
+      Decode<aurora::point_cloud_t>(data, size);
+      break;
+    case 7:
+      Decode<aurora::mesh_t>(data, size);
+      break;
+    case 8:
+      Decode<aurora::plan_record_t>(data, size);
+      break;
+    case 9:
+      Decode<aurora::hand_command_t>(data, size);
+      break;
+    case 10:
+      Decode<aurora::hand_state_t>(data, size);
+      break;
+    case 11:
+      Decode<aurora::episode_control_t>(data, size);
+      break;
+    case 12:
+      Decode<aurora::service_status_t>(data, size);
+      break;
+    case 13:
+      Decode<aurora::keyframe_request_t>(data, size);
+      break;
+    case 14:
+      Decode<aurora::cloud_request_t>(data, size);
+      break;
+    default:
+      Decode<aurora::image_t>(data, size);
+      break;
   }
   return 0;
 }

@@ -5,9 +5,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
-#include <string>
-
 #include <lcm/lcm-cpp.hpp>
+#include <string>
 
 #include "aurora/episode_control_t.hpp"
 #include "aurora/hand_state_t.hpp"
@@ -45,14 +44,22 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (e == nullptr) break;
       ++events;
       namespace ch = aurora::channels;
-      if (e->channel == ch::kHandState) Decode<aurora::hand_state_t>(*e);
-      else if (e->channel == ch::kObjectPose) Decode<aurora::object_pose_t>(*e);
-      else if (e->channel == ch::kFusedCloud) Decode<aurora::point_cloud_t>(*e);
-      else if (e->channel == ch::kPlan) Decode<aurora::plan_record_t>(*e);
-      else if (e->channel == ch::kMesh) Decode<aurora::mesh_t>(*e);
-      else if (e->channel == ch::kEpisode) Decode<aurora::episode_control_t>(*e);
-      else if (e->channel == ch::kStatus) Decode<aurora::service_status_t>(*e);
-      else if (e->channel == ch::kRgbd) Decode<aurora::rgbd_frame_t>(*e);
+      if (e->channel == ch::kHandState)
+        Decode<aurora::hand_state_t>(*e);
+      else if (e->channel == ch::kObjectPose)
+        Decode<aurora::object_pose_t>(*e);
+      else if (e->channel == ch::kFusedCloud)
+        Decode<aurora::point_cloud_t>(*e);
+      else if (e->channel == ch::kPlan)
+        Decode<aurora::plan_record_t>(*e);
+      else if (e->channel == ch::kMesh)
+        Decode<aurora::mesh_t>(*e);
+      else if (e->channel == ch::kEpisode)
+        Decode<aurora::episode_control_t>(*e);
+      else if (e->channel == ch::kStatus)
+        Decode<aurora::service_status_t>(*e);
+      else if (e->channel == ch::kRgbd)
+        Decode<aurora::rgbd_frame_t>(*e);
     }
   }
   std::remove(path.c_str());

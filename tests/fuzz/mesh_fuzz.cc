@@ -14,8 +14,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1 || size > (1 << 16)) return 0;
   static const char* kExt[] = {".obj", ".ply", ".off", ".stl"};
-  const std::string path =
-      "/tmp/aurora_mesh_fuzz_" + std::to_string(getpid()) + kExt[data[0] % 4];
+  const std::string path = "/tmp/aurora_mesh_fuzz_" + std::to_string(getpid()) + kExt[data[0] % 4];
   FILE* f = std::fopen(path.c_str(), "wb");
   if (f == nullptr) return 0;
   std::fwrite(data + 1, 1, size - 1, f);

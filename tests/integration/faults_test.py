@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
-"""Faults: the same real-time episode (12 s, fixed schedule) clean, with 10 % of the messages
+"""Faults: the same real-time episode (11 s, fixed schedule: two segments of 6 s, so a start
+shifted by a lost first hand state cannot add a third) clean, with 10 % of the messages
 dropped on every channel of every service, and with 1 % dropped + 1 % duplicated + 1 %
 reordered (AURORA_FAULTS, seeded). Each faulted episode must complete with a closed mesh and
-its PCD F@5 within 5 % of the clean run's; the recoveries it needed are counted.
+its PCD F@5 within 5 % of the clean run's and the same number of commands; the recoveries it
+needed are counted. (Plan records themselves may be lost on the way to the logger: the count of
+commands comes from the planner's own status.)
 
 Args: BIN_DIR. Run it through tests/integration/run_in_netns.sh.
 """
@@ -14,6 +17,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from rig_session import ROOT, Session  # noqa: E402
 
 BIN = sys.argv.pop(1) if len(sys.argv) > 1 else os.path.join(ROOT, "build", "bin")
+BUDGET_S = 11
 FAULTS = {
     "drop10": "drop=0.10,seed=11",
     "mixed1": "drop=0.01,duplicate=0.01,reorder=0.01,seed=12",
@@ -23,8 +27,9 @@ FAULTS = {
 class FaultsTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.clean = Session(BIN).run()
-        cls.faulted = {k: Session(BIN, env={"AURORA_FAULTS": v}).run() for k, v in FAULTS.items()}
+        cls.clean = Session(BIN, budget_s=BUDGET_S).run()
+        cls.faulted = {k: Session(BIN, budget_s=BUDGET_S, env={"AURORA_FAULTS": v}).run()
+                       for k, v in FAULTS.items()}
         for name, s in [("clean", cls.clean)] + list(cls.faulted.items()):
             line = "%-7s " % name
             if s.scored.returncode == 0:
@@ -34,7 +39,7 @@ class FaultsTest(unittest.TestCase):
                     [(p["action"], p["fallback"]) for p in r["plan_steps"]])
             else:
                 line += "no report: " + s.scored.stderr.strip()
-            for svc, counter in [("fusion", "keyframes_requested"), ("tracker", "keyframes_resent"),
+            for svc, counter in [("planner", "commands"), ("fusion", "keyframes_requested"), ("tracker", "keyframes_resent"),
                                  ("planner", "commands_resent"), ("planner", "cloud_requests"),
                                  ("planner", "stops_resent"), ("planner", "fallback_plans"),
                                  ("fusion", "keyframes_duplicate")]:
@@ -52,7 +57,8 @@ class FaultsTest(unittest.TestCase):
         self.assertEqual(s.scored.returncode, 0, s.scored.stderr + s.summary)
         r, c = s.report(), self.clean.report()
         self.assertTrue(r["mesh_watertight"], name)
-        self.assertEqual(len(r["plan_steps"]), len(c["plan_steps"]), r["plan_steps"])
+        self.assertEqual(s.counter("planner", "commands"), self.clean.counter("planner", "commands"),
+                         s.summary)
         self.assertGreaterEqual(r["pcd_fscore"]["5mm"], 0.95 * c["pcd_fscore"]["5mm"],
                                 (r["pcd_fscore"], c["pcd_fscore"]))
         return s

@@ -89,7 +89,7 @@ class Session:
         """A counter from the service's last heartbeat in the log (None when absent)."""
         for line in self.summary.splitlines():
             if line.startswith(service + " "):
-                m = re.search(r"\b%s=(-?\d+)" % re.escape(name), line)
+                m = re.search(r"(?<![A-Za-z_])%s=(-?\d+)" % re.escape(name), line)
                 return int(m.group(1)) if m else None
         return None
 

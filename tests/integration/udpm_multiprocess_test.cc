@@ -4,15 +4,14 @@
 // subscriber receives every frame. Run it through tests/integration/run_in_netns.sh, which
 // gives it a network namespace of its own with a multicast route on lo.
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 
 #include <cstdlib>
 #include <fstream>
+#include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <set>
-
-#include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
 
 #include "aurora/rgbd_frame_t.hpp"
 #include "aurora/service_status_t.hpp"
@@ -44,9 +43,8 @@ std::string Bin(const std::string& name) { return std::string(AURORA_BIN_DIR) + 
 struct Listener {
   explicit Listener(const std::string& url)
       : lcm(url), bus(&lcm, bus::BusOptions{"test", 5, 1000}), loop(&lcm) {
-    bus.Subscribe<aurora::service_status_t>(channels::kStatus, [this](const auto& s) {
-      status[s.service] = s;
-    });
+    bus.Subscribe<aurora::service_status_t>(channels::kStatus,
+                                            [this](const auto& s) { status[s.service] = s; });
     bus.Subscribe<aurora::rgbd_frame_t>(channels::kRgbd, [this](const aurora::rgbd_frame_t& f) {
       seqs.insert(f.seq);
       ++frames;
@@ -77,9 +75,10 @@ TEST(UdpmMultiprocessTest, TwoMegabyteFramesAt30HzArriveRecordedAndReplayed) {
   const std::string log = dir + "/session.lcmlog";
   {
     std::ofstream camera_config(dir + "/camera.pbtxt");
-    camera_config << "rig_calibration_file: \"" << AURORA_TEST_CONFIG_DIR
-                  << "/rig_calibration.pbtxt\"\nsource: TEST_PATTERN\nframe_rate_hz: 30\ncompression: RAW\n"
-                  << "test_pattern { num_frames: " << kFrames << " }\n";
+    camera_config
+        << "rig_calibration_file: \"" << AURORA_TEST_CONFIG_DIR
+        << "/rig_calibration.pbtxt\"\nsource: TEST_PATTERN\nframe_rate_hz: 30\ncompression: RAW\n"
+        << "test_pattern { num_frames: " << kFrames << " }\n";
   }
   Listener listener(url);
   ASSERT_TRUE(listener.lcm.good()) << "no multicast route? run through run_in_netns.sh";
@@ -92,9 +91,9 @@ TEST(UdpmMultiprocessTest, TwoMegabyteFramesAt30HzArriveRecordedAndReplayed) {
   ASSERT_TRUE(listener.loop.RunUntil([&] { return listener.status.count("tracker") > 0; }, 10));
   listener.loop.RunFor(0.3);
 
-  testing::Subprocess camera({Bin("aurora-camera"), "--config", dir + "/camera.pbtxt",
-                              "--lcm-url", url},
-                             dir + "/camera.log");
+  testing::Subprocess camera(
+      {Bin("aurora-camera"), "--config", dir + "/camera.pbtxt", "--lcm-url", url},
+      dir + "/camera.log");
   ASSERT_TRUE(camera.started());
   ASSERT_TRUE(listener.loop.RunUntil(
       [&] { return listener.Counter("camera", "frames_published") == kFrames; }, 30))
@@ -138,8 +137,7 @@ TEST(UdpmMultiprocessTest, TwoMegabyteFramesAt30HzArriveRecordedAndReplayed) {
   testing::Subprocess player({"lcm-logplayer", "--speed=2", "--lcm-url=" + url, log},
                              dir + "/player.log");
   ASSERT_TRUE(player.started());
-  replay.loop.RunUntil([&] { return replay.frames >= kFrames || player.Wait(0).has_value(); },
-                       40);
+  replay.loop.RunUntil([&] { return replay.frames >= kFrames || player.Wait(0).has_value(); }, 40);
   replay.loop.RunFor(0.5);
   EXPECT_EQ(replay.frames, kFrames);
   EXPECT_EQ(static_cast<int>(replay.seqs.size()), kFrames);

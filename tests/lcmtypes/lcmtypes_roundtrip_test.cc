@@ -1,16 +1,14 @@
 // Every type in lcmtypes/: encode -> decode -> encode gives the same bytes, the values
 // survive, and every truncation of the bytes is refused by the bus decoder.
 #include <dirent.h>
+#include <gtest/gtest.h>
 
 #include <algorithm>
-#include <exception>
-
 #include <cstdint>
+#include <exception>
 #include <random>
 #include <set>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "aurora/camera_intrinsics_t.hpp"
 #include "aurora/cloud_request_t.hpp"
@@ -37,7 +35,9 @@ using Rng = std::mt19937_64;
 
 double D(Rng& r) { return std::uniform_real_distribution<double>(-10, 10)(r); }
 float F(Rng& r) { return static_cast<float>(D(r)); }
-int32_t I(Rng& r, int lo = 0, int hi = 1000) { return std::uniform_int_distribution<int>(lo, hi)(r); }
+int32_t I(Rng& r, int lo = 0, int hi = 1000) {
+  return std::uniform_int_distribution<int>(lo, hi)(r);
+}
 int64_t L(Rng& r) { return static_cast<int64_t>(r() >> 1); }
 std::string S(Rng& r) { return "s" + std::to_string(I(r)); }
 
@@ -138,7 +138,8 @@ void Fill(mesh_t* m, Rng& r) {
   m->utime = L(r);
   m->num_vertices = 4;
   m->vertex_m.assign(4, std::vector<float>(3));
-  for (auto& v : m->vertex_m) for (float& x : v) x = F(r);
+  for (auto& v : m->vertex_m)
+    for (float& x : v) x = F(r);
   m->num_triangles = 4;
   m->triangle = {{0, 1, 2}, {0, 3, 1}, {1, 3, 2}, {2, 3, 0}};
   m->watertight = true;
@@ -241,11 +242,10 @@ void Fill(service_status_t* m, Rng& r) {
 template <class M>
 class RoundTripTest : public ::testing::Test {};
 
-using AllTypes = ::testing::Types<pose_t, camera_intrinsics_t, image_t, rgbd_frame_t,
-                                  object_pose_t, keyframe_t, point_cloud_t, mesh_t,
-                                  plan_record_t, hand_command_t, hand_state_t,
-                                  episode_control_t, service_status_t, keyframe_request_t,
-                                  cloud_request_t>;
+using AllTypes =
+    ::testing::Types<pose_t, camera_intrinsics_t, image_t, rgbd_frame_t, object_pose_t, keyframe_t,
+                     point_cloud_t, mesh_t, plan_record_t, hand_command_t, hand_state_t,
+                     episode_control_t, service_status_t, keyframe_request_t, cloud_request_t>;
 TYPED_TEST_SUITE(RoundTripTest, AllTypes);
 
 TYPED_TEST(RoundTripTest, EncodeDecodeEncodeIsIdentical) {
@@ -362,11 +362,10 @@ TEST(LcmTypesTest, EveryLcmFileHasARoundTripTest) {
   }
   closedir(dir);
   std::set<std::string> covered;
-  for (const char* t : {"pose_t", "camera_intrinsics_t", "image_t", "rgbd_frame_t",
-                               "object_pose_t", "keyframe_t", "point_cloud_t", "mesh_t",
-                               "plan_record_t", "hand_command_t", "hand_state_t",
-                               "episode_control_t", "service_status_t", "keyframe_request_t",
-                        "cloud_request_t"}) {
+  for (const char* t :
+       {"pose_t", "camera_intrinsics_t", "image_t", "rgbd_frame_t", "object_pose_t", "keyframe_t",
+        "point_cloud_t", "mesh_t", "plan_record_t", "hand_command_t", "hand_state_t",
+        "episode_control_t", "service_status_t", "keyframe_request_t", "cloud_request_t"}) {
     covered.insert(t);
   }
   EXPECT_EQ(files, covered) << "add the new type to AllTypes and give it a Fill()";

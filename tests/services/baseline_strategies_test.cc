@@ -1,4 +1,6 @@
 // The baseline strategies: random, volumetric-ig, pb-nbv (and the views they predict).
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -6,8 +8,6 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "common/config/config_loader.h"
 #include "common/config/rig_calibration.h"

@@ -1,11 +1,11 @@
 #include "services/camera/camera_service.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
 
-#include "common/wire/pose_wire.h"
+#include <cmath>
+
 #include "common/testing/service_fixture.h"
+#include "common/wire/pose_wire.h"
 
 namespace aurora::camera {
 namespace {
@@ -14,8 +14,10 @@ class CameraServiceTest : public testing::ServiceFixture<CameraService, config::
 
 TEST_F(CameraServiceTest, PublishesTheConfiguredNumberOfConsistentFrames) {
   auto frames = Capture<aurora::rgbd_frame_t>(channels::kRgbd);
-  Start("rig_calibration_file: \"rig_calibration.pbtxt\"\n"
-        "source: TEST_PATTERN\nframe_rate_hz: 100\ncompression: RAW\ntest_pattern { num_frames: 4 }\n");
+  Start(
+      "rig_calibration_file: \"rig_calibration.pbtxt\"\n"
+      "source: TEST_PATTERN\nframe_rate_hz: 100\ncompression: RAW\ntest_pattern { num_frames: 4 "
+      "}\n");
   ASSERT_TRUE(SpinUntil([&] { return frames->size() >= 4; }));
   Spin(0.1);  // no fifth frame
   ASSERT_EQ(frames->size(), 4u);

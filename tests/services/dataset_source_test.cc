@@ -1,19 +1,18 @@
 #include "services/camera/core/dataset_source.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <fstream>
 
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-
 #include "common/config/config_loader.h"
+#include "common/image/png.h"
 #include "common/testing/service_fixture.h"
 #include "common/wire/image_wire.h"
 #include "services/camera/camera_service.h"
-#include "common/image/png.h"
 
 namespace aurora::camera {
 namespace {
@@ -39,8 +38,10 @@ class DatasetTest : public ::testing::Test {
     return b;
   }
   void WriteFrame(int i, int w, int h) {
-    image::Rgb8 c{w, h, std::vector<uint8_t>(static_cast<size_t>(w) * h * 3, static_cast<uint8_t>(10 * i))};
-    image::Depth16 d{w, h, std::vector<uint16_t>(static_cast<size_t>(w) * h, static_cast<uint16_t>(500 + i))};
+    image::Rgb8 c{
+        w, h, std::vector<uint8_t>(static_cast<size_t>(w) * h * 3, static_cast<uint8_t>(10 * i))};
+    image::Depth16 d{
+        w, h, std::vector<uint16_t>(static_cast<size_t>(w) * h, static_cast<uint16_t>(500 + i))};
     image::Mask8 m{w, h, std::vector<uint8_t>(static_cast<size_t>(w) * h, 0)};
     m.data[5] = 255;
     image::WritePngRgb(dir_ + "/rgb/" + Name(i), c);
@@ -94,14 +95,16 @@ TEST_F(DatasetTest, BadCamKIsRefused) {
 }
 
 TEST_F(DatasetTest, MissingFolderAndLayoutAreNamed) {
-  EXPECT_THAT([] {
-    try {
-      DatasetSource s("/nonexistent/seq", config::DatasetOptions());
-    } catch (const config::ConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  }(), HasSubstr("/nonexistent/seq: dataset folder does not exist"));
+  EXPECT_THAT(
+      [] {
+        try {
+          DatasetSource s("/nonexistent/seq", config::DatasetOptions());
+        } catch (const config::ConfigError& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      }(),
+      HasSubstr("/nonexistent/seq: dataset folder does not exist"));
   std::system(("rm -rf " + dir_ + "/depth").c_str());
   EXPECT_THAT(ErrorOf(), HasSubstr("no depth/ folder"));
 }
@@ -133,8 +136,10 @@ TEST_F(DatasetCameraTest, ACorruptFrameMidSequenceIsReportedAndSkipped) {
   }
   std::ofstream(dir + "/depth/1.png") << "not a png";  // corrupt after the start-up check
   auto frames = Capture<aurora::rgbd_frame_t>(channels::kRgbd);
-  Start("rig_calibration_file: \"rig_calibration.pbtxt\"\nsource: DATASET\nframe_rate_hz: 100\n"
-        "dataset { folder: \"" + dir + "\" }\n");
+  Start(
+      "rig_calibration_file: \"rig_calibration.pbtxt\"\nsource: DATASET\nframe_rate_hz: 100\n"
+      "dataset { folder: \"" +
+      dir + "\" }\n");
   ASSERT_TRUE(SpinUntil([&] { return frames->size() >= 2; }));
   Spin(0.1);
   ASSERT_EQ(frames->size(), 2u);

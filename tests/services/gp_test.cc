@@ -1,9 +1,9 @@
 #include "services/planner/core/gp.h"
 
-#include <random>
+#include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
-#include <gtest/gtest.h>
+#include <random>
 
 #include "common/config/config_loader.h"
 
@@ -38,7 +38,8 @@ std::vector<Eigen::Vector3d> SpherePoints(int n, uint32_t seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> g;
   std::vector<Eigen::Vector3d> X;
-  for (int i = 0; i < n; ++i) X.push_back(0.04 * Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized());
+  for (int i = 0; i < n; ++i)
+    X.push_back(0.04 * Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized());
   return X;
 }
 
@@ -65,12 +66,14 @@ TEST_F(GpTest, ThinPlateKernelClosedForm) {
   EXPECT_NEAR(k(0.1 * 0.1), 0.5, 1e-12);  // s = 1/2: 1 + 1/4 (1 - 3)
   EXPECT_NEAR(k(0.2 * 0.2), 0.0, 1e-12);
   EXPECT_EQ(k(0.3 * 0.3), 0.0);  // beyond R: zero, not the cubic's regrowth
-  const GpKernel se([] {
-    config::GpOptions o;
-    o.set_kernel(config::GpOptions::SQUARED_EXPONENTIAL);
-    o.set_length_scale(0.5);
-    return o;
-  }(), 0.04, 0);
+  const GpKernel se(
+      [] {
+        config::GpOptions o;
+        o.set_kernel(config::GpOptions::SQUARED_EXPONENTIAL);
+        o.set_length_scale(0.5);
+        return o;
+      }(),
+      0.04, 0);
   EXPECT_NEAR(se(0.02 * 0.02), std::exp(-0.5), 1e-12);  // d = l
 }
 
@@ -103,8 +106,8 @@ TEST_F(GpTest, FarAwayTheVarianceReturnsToThePrior) {
   dut_->Fit(X, GpKernel(options_, 0.04, 0.1));
   EXPECT_NEAR(Variance(Eigen::Vector3d(0.5, 0, 0))[0], 1.0, 1e-12);
   // And it grows with the distance from the anchors in between.
-  const Eigen::VectorXd ramp = Variance(
-      (Eigen::Matrix3Xd(3, 3) << 0.045, 0.06, 0.09, 0, 0, 0, 0, 0, 0).finished());
+  const Eigen::VectorXd ramp =
+      Variance((Eigen::Matrix3Xd(3, 3) << 0.045, 0.06, 0.09, 0, 0, 0, 0, 0, 0).finished());
   EXPECT_LT(ramp[0], ramp[1]);
   EXPECT_LT(ramp[1], ramp[2]);
   Configure("kernel: SQUARED_EXPONENTIAL\nlength_scale: 0.2\nsolver: DENSE");

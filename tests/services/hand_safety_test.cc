@@ -1,11 +1,10 @@
-#include "services/hand/core/safety_layer.h"
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 
-#include <gtest/gtest.h>
-
 #include "common/config/config_loader.h"
+#include "services/hand/core/safety_layer.h"
 
 namespace aurora::hand {
 namespace {

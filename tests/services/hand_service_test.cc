@@ -1,24 +1,24 @@
 #include "services/hand/hand_service.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <iterator>
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-
 #include "common/clock/clock.h"
 #include "common/geometry/angles.h"
-#include "common/wire/pose_wire.h"
 #include "common/testing/service_fixture.h"
+#include "common/wire/pose_wire.h"
 
 namespace aurora::hand {
 namespace {
 
-using geometry::DegToRad;
-using geometry::kPi;
 using aurora::hand_command_t;
 using aurora::hand_state_t;
+using geometry::DegToRad;
+using geometry::kPi;
 
 const char* kExactSim =
     "sim { axis_wobble_deg: 0 rate_jitter: 0 drift_mm_per_s: 0 slip_rate_hz: 0 }\n";
@@ -168,7 +168,8 @@ TEST_F(HandServiceRealTimeTest, WatchdogStopsTheHandWhenTheSourceGoesSilent) {
   auto states = Capture<hand_state_t>(channels::kHandState);
   Start(RealTimeConfig("watchdog_timeout_s: 0.2\n"));
   const double t0 = clock::MonotonicSeconds();
-  Publish(channels::kHandCommand, Command(1, hand_command_t::AXIS_POS_Z, clock::WallClockUtime(), 5));
+  Publish(channels::kHandCommand,
+          Command(1, hand_command_t::AXIS_POS_Z, clock::WallClockUtime(), 5));
   ASSERT_TRUE(SpinUntil(
       [&] { return !states->empty() && states->back().mode == hand_state_t::MODE_STOPPED; }));
   const double stopped_after_s = clock::MonotonicSeconds() - t0;
@@ -188,7 +189,8 @@ TEST_F(HandServiceRealTimeTest, WatchdogStopsTheHandWhenTheSourceGoesSilent) {
   // Latched until a STOP; then heartbeats of the source keep a rotation going.
   Publish(channels::kHandCommand, Command(2, hand_command_t::AXIS_NEG_X, clock::WallClockUtime()));
   Publish(channels::kHandCommand, Command(3, hand_command_t::AXIS_STOP, clock::WallClockUtime()));
-  Publish(channels::kHandCommand, Command(4, hand_command_t::AXIS_NEG_X, clock::WallClockUtime(), 5));
+  Publish(channels::kHandCommand,
+          Command(4, hand_command_t::AXIS_NEG_X, clock::WallClockUtime(), 5));
   for (int i = 0; i < 10; ++i) {
     aurora::service_status_t heartbeat{};
     heartbeat.service = "test";
@@ -208,7 +210,8 @@ TEST_F(HandServiceRealTimeTest, WatchdogStopsTheHandWhenTheSourceGoesSilent) {
 TEST_F(HandServiceRealTimeTest, EstopRefusesCommandsButAcceptsStop) {
   auto states = Capture<hand_state_t>(channels::kHandState);
   Start(RealTimeConfig());
-  Publish(channels::kHandCommand, Command(1, hand_command_t::AXIS_POS_Z, clock::WallClockUtime(), 5));
+  Publish(channels::kHandCommand,
+          Command(1, hand_command_t::AXIS_POS_Z, clock::WallClockUtime(), 5));
   Spin(0.05);
   dut_->EngageEstop("test line");
   Publish(channels::kHandCommand, Command(2, hand_command_t::AXIS_NEG_Y, clock::WallClockUtime()));

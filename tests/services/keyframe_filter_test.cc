@@ -1,8 +1,8 @@
 #include "services/tracker/core/keyframe_filter.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "common/geometry/angles.h"
 #include "services/tracker/core/pose_source.h"
@@ -108,7 +108,8 @@ TEST(NoisyTruePoseSourceTest, ErrorHasTheConfiguredRmsAndIsSmoothAndSeeded) {
     ASSERT_TRUE(pa.isApprox(pb, 0));  // same seed, same errors
     sum_rot2 += std::pow(Eigen::AngleAxisd(pa.rotation()).angle(), 2);
     sum_trans2 += pa.translation().squaredNorm();
-    if (k > 0) max_step = std::max(max_step, Eigen::AngleAxisd((prev.inverse() * pa).rotation()).angle());
+    if (k > 0)
+      max_step = std::max(max_step, Eigen::AngleAxisd((prev.inverse() * pa).rotation()).angle());
     prev = pa;
   }
   EXPECT_TRUE(differs);

@@ -1,9 +1,9 @@
 #include "services/fusion/core/mesh_extraction.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <gtest/gtest.h>
 
 #include "common/mesh/object_library.h"
 #include "common/mesh/surface_sampling.h"
@@ -32,7 +32,8 @@ TEST(MeshExtractionTest, ASampledSphereGivesAClosedMeshWithinAMillimetre) {
   const MeshResult result = ExtractMesh(Sampled(Sphere(r), 20000), config::MeshingOptions());
   EXPECT_TRUE(result.closed);
   double worst = 0;
-  for (const Eigen::Vector3f& v : result.mesh.vertices) worst = std::max(worst, std::abs(v.norm() - r));
+  for (const Eigen::Vector3f& v : result.mesh.vertices)
+    worst = std::max(worst, std::abs(v.norm() - r));
   EXPECT_LT(worst, 0.001);
   std::printf("sphere: %zu triangles, closed %d, worst radial error %.3f mm, %.2f s\n",
               result.mesh.triangles.size(), result.closed, 1e3 * worst, result.seconds);
@@ -52,10 +53,11 @@ TEST(MeshExtractionTest, ASampledBoxGivesAClosedMeshWithinAMillimetre) {
   EXPECT_LT(p99, 0.001);
   const auto f = eval::MeshFScores(result.mesh, box, 20000, 4);
   EXPECT_GT(f[0].f, 0.97);  // F@2
-  std::printf("box: %zu triangles, closed %d, vertex distance median %.3f p99 %.3f max %.3f mm, "
-              "F@2 %.3f, %.2f s\n",
-              result.mesh.triangles.size(), result.closed, 1e3 * d[d.size() / 2], 1e3 * p99,
-              1e3 * d.back(), f[0].f, result.seconds);
+  std::printf(
+      "box: %zu triangles, closed %d, vertex distance median %.3f p99 %.3f max %.3f mm, "
+      "F@2 %.3f, %.2f s\n",
+      result.mesh.triangles.size(), result.closed, 1e3 * d[d.size() / 2], 1e3 * p99, 1e3 * d.back(),
+      f[0].f, result.seconds);
 }
 
 TEST(MeshExtractionTest, ATinyCloudIsRefused) {

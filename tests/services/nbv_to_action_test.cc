@@ -1,8 +1,8 @@
 #include "services/planner/core/nbv_to_action.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "common/geometry/angles.h"
 
@@ -45,7 +45,8 @@ TEST(NbvToActionTest, ObjectPoseAndCentreEnterThroughRwoAndTheCameraDirection) {
   Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
   X_WO.linear() = Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   X_WO.translation() = Eigen::Vector3d(0.1, 0, 0.1);
-  const ActionMapping m = MapNbvToAction({1, 0, 0}, {0, 0, 0.01}, X_WO, CameraAt({0.1, -0.3, 0.41}), 1e-6);
+  const ActionMapping m =
+      MapNbvToAction({1, 0, 0}, {0, 0, 0.01}, X_WO, CameraAt({0.1, -0.3, 0.41}), 1e-6);
   EXPECT_TRUE(m.d_W.isApprox(Eigen::Vector3d(0, 1, 0), 1e-12));
   EXPECT_TRUE(m.v_W.isApprox(Eigen::Vector3d(0, -1, 1) / std::sqrt(2.0), 1e-12));
   // d^T v = -1/sqrt 2: theta = 3 pi / 4; d x v = (1, 0, 0) / sqrt 2 -> k = +x.
@@ -56,7 +57,8 @@ TEST(NbvToActionTest, ObjectPoseAndCentreEnterThroughRwoAndTheCameraDirection) {
   EXPECT_NEAR(m.scores[kPosZ], 0, 1e-12);
   EXPECT_NE(m.best, kNegX);  // turning about -x turns the NBV away
   // exp(theta [k]x) d = v (A.19).
-  EXPECT_TRUE((Eigen::AngleAxisd(m.theta_rad, m.omega_W.normalized()) * m.d_W).isApprox(m.v_W, 1e-12));
+  EXPECT_TRUE(
+      (Eigen::AngleAxisd(m.theta_rad, m.omega_W.normalized()) * m.d_W).isApprox(m.v_W, 1e-12));
 }
 
 TEST(NbvToActionTest, AGeneralDirectionPicksTheMostAlignedAxis) {
@@ -85,7 +87,8 @@ TEST(NbvToActionTest, ParallelNeedsNoRotationAndKeepsTheViewAxis) {
   EXPECT_EQ(m.best, kPosZ);
   // Camera along +x: -x is the viewing axis.
   EXPECT_EQ(MapNbvToAction({1, 0, 0}, {0, 0, 0}, Eigen::Isometry3d::Identity(),
-                           CameraAt({0.5, 0, 0}), 1e-6).best,
+                           CameraAt({0.5, 0, 0}), 1e-6)
+                .best,
             kNegX);
 }
 
@@ -101,7 +104,8 @@ TEST(NbvToActionTest, AntiparallelTurnsHalfwayAboutTheMostPerpendicularAxis) {
   EXPECT_NEAR(m.scores[kNegY], 0, 1e-12);
   EXPECT_NEAR(m.scores[kPosZ], 0, 1e-12);
   EXPECT_EQ(m.best, kNegX);
-  EXPECT_TRUE((Eigen::AngleAxisd(m.theta_rad, m.omega_W.normalized()) * m.d_W).isApprox(m.v_W, 1e-12));
+  EXPECT_TRUE(
+      (Eigen::AngleAxisd(m.theta_rad, m.omega_W.normalized()) * m.d_W).isApprox(m.v_W, 1e-12));
   // Camera above the palm (+z), NBV facing the palm: +z is the viewing axis and useless;
   // -x and -y tie, -x wins.
   const ActionMapping below = MapNbvToAction({0, 0, -1}, {0, 0, 0}, Eigen::Isometry3d::Identity(),
@@ -111,8 +115,8 @@ TEST(NbvToActionTest, AntiparallelTurnsHalfwayAboutTheMostPerpendicularAxis) {
   EXPECT_NEAR(below.scores[kPosZ], 0, 1e-12);
   // A camera in the x-z plane: -y is the only axis wholly orthogonal to v.
   const Eigen::Vector3d v = Eigen::Vector3d(1, 0, 1).normalized();
-  const ActionMapping tilted = MapNbvToAction(-v, {0, 0, 0}, Eigen::Isometry3d::Identity(),
-                                              CameraAt(0.5 * v), 1e-6);
+  const ActionMapping tilted =
+      MapNbvToAction(-v, {0, 0, 0}, Eigen::Isometry3d::Identity(), CameraAt(0.5 * v), 1e-6);
   EXPECT_EQ(tilted.best, kNegY);
   EXPECT_NEAR(tilted.scores[kNegY], kPi, 1e-12);
 }

@@ -1,8 +1,8 @@
 #include "services/planner/core/ray_gpis.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "common/config/config_loader.h"
 #include "common/geometry/angles.h"
@@ -67,7 +67,8 @@ TEST_F(RayGpisTest, OrientedBoxCentreOfARotatedBox) {
   std::vector<Eigen::Vector3f> p;
   // A 6 x 3 x 1 cm box's corners and, to bias the mean, many points near one corner.
   for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d q((i & 1 ? 0.03 : -0.03), (i & 2 ? 0.015 : -0.015), (i & 4 ? 0.005 : -0.005));
+    const Eigen::Vector3d q((i & 1 ? 0.03 : -0.03), (i & 2 ? 0.015 : -0.015),
+                            (i & 4 ? 0.005 : -0.005));
     p.push_back((centre + R * q).cast<float>());
   }
   for (int i = 0; i < 50; ++i) p.push_back(p[0]);
@@ -259,7 +260,8 @@ TEST_F(RayGpisTest, LocalSolverPicksTheDenseNbvOnAtLeast95PercentOfSteps) {
       const auto ia = static_cast<size_t>(a.best), ib = static_cast<size_t>(b.best);
       same += a.best == b.best || b.Score(ia) >= (1 - 1e-6) * b.Score(ib);
       if (a.best != b.best) {
-        const double cos_ab = a.u[static_cast<size_t>(a.best)].dot(b.u[static_cast<size_t>(b.best)]);
+        const double cos_ab =
+            a.u[static_cast<size_t>(a.best)].dot(b.u[static_cast<size_t>(b.best)]);
         differences += " " + name + ": " +
                        std::to_string(RadToDeg(std::acos(std::min(1.0, cos_ab)))) + " deg;";
       }

@@ -16,8 +16,9 @@ class HandServiceTest : public testing::ServiceFixture<hand::HandService, config
 
 TEST_F(HandServiceTest, PublishesStateAtTheControlRateAndSurvivesGarbage) {
   auto states = Capture<aurora::hand_state_t>(channels::kHandState);
-  Start("backend: SIM\ncontrol_rate_hz: 100\nsegment_duration_s: 6\n"
-        "sim_scene_file: \"sim_scene.pbtxt\"\nclock: REAL_TIME\n");
+  Start(
+      "backend: SIM\ncontrol_rate_hz: 100\nsegment_duration_s: 6\n"
+      "sim_scene_file: \"sim_scene.pbtxt\"\nclock: REAL_TIME\n");
   PublishBytes(channels::kHandCommand, Garbage());
   aurora::hand_command_t c{};  // utime 0: stale, refused
   c.seq = 1;

@@ -1,16 +1,16 @@
 // The simulated camera: rendered depth against analytic ray casting of a known shape, the
 // mask as the projection of the object, frame conventions, noise statistics, determinism.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
 
-#include <gtest/gtest.h>
-
 #include "common/config/rig_calibration.h"
-#include "common/wire/image_wire.h"
-#include "common/wire/pose_wire.h"
 #include "common/mesh/object_library.h"
 #include "common/sim/hand_model.h"
 #include "common/sim/sim_scene.h"
+#include "common/wire/image_wire.h"
+#include "common/wire/pose_wire.h"
 #include "services/camera/camera_service.h"
 #include "services/camera/core/depth_noise.h"
 #include "services/camera/core/sim_renderer.h"
@@ -105,17 +105,17 @@ TEST_F(SimCameraTest, TrueDepthAndMaskMatchAnalyticRayCastingOfTheCube) {
       }
     }
   }
-  EXPECT_GT(hits, 1500);                       // a 5 cm cube at ~0.55 m
-  EXPECT_GT(visible, hits / 2);                // the hand hides some, not most
-  EXPECT_LT(max_err_m, 1e-4);                  // ray casting agrees with the slab method
-  EXPECT_LE(mismatched, hits / 200 + 4);       // mask = projection minus occlusion (edges)
+  EXPECT_GT(hits, 1500);                  // a 5 cm cube at ~0.55 m
+  EXPECT_GT(visible, hits / 2);           // the hand hides some, not most
+  EXPECT_LT(max_err_m, 1e-4);             // ray casting agrees with the slab method
+  EXPECT_LE(mismatched, hits / 200 + 4);  // mask = projection minus occlusion (edges)
   // X_CO conventions: the cube centre projects to the centroid of its analytic silhouette.
   const Eigen::Vector3d c = X_CO.translation();
   const Eigen::Vector2d centre(rig_.camera.fx_px * c.x() / c.z() + rig_.camera.cx_px,
                                rig_.camera.fy_px * c.y() / c.z() + rig_.camera.cy_px);
   EXPECT_LT((sum_uv / hits - Eigen::Vector2d(0.5, 0.5) - centre).norm(), 1.5);
-  std::printf("cube: %d px, %d visible, %d behind fingers, max depth error %.2g m\n", hits,
-              visible, occluded, max_err_m);
+  std::printf("cube: %d px, %d visible, %d behind fingers, max depth error %.2g m\n", hits, visible,
+              occluded, max_err_m);
 }
 
 TEST_F(SimCameraTest, MeasuredDepthFollowsTheNoiseModel) {
@@ -161,8 +161,9 @@ TEST_F(SimCameraTest, MeasuredDepthFollowsTheNoiseModel) {
   const double bias = options.depth_noise().bias_sigma_mm() / 1000.0;
   EXPECT_NEAR(std::sqrt(v), bias, 0.45 * bias);
   EXPECT_LT(std::abs(m), 3 * bias / std::sqrt(frame_means.size()) + 2e-4);
-  std::printf("depth noise at z=%.3f m: sigma %.2f mm measured, %.2f mm expected; bias sd %.2f mm\n",
-              z, 1e3 * measured, 1e3 * expected, 1e3 * std::sqrt(v));
+  std::printf(
+      "depth noise at z=%.3f m: sigma %.2f mm measured, %.2f mm expected; bias sd %.2f mm\n", z,
+      1e3 * measured, 1e3 * expected, 1e3 * std::sqrt(v));
 }
 
 TEST_F(SimCameraTest, AFrameIsAPureFunctionOfPoseJointsAndSeed) {
@@ -210,7 +211,7 @@ TEST_F(SimCameraTest, TheWireFrameRoundTripsPoseAndImagesCompressed) {
       ToLcm(frame, "k", aurora::rgbd_frame_t::SOURCE_SIM, 123, 7, 7, /*compressed=*/true);
   EXPECT_EQ(msg.color.compression, aurora::image_t::COMPRESSION_JPEG);
   EXPECT_EQ(msg.depth.compression, aurora::image_t::COMPRESSION_PNG);
-  EXPECT_LT(msg.getEncodedSize(), 600000);  // vs 2.2 MB raw
+  EXPECT_LT(msg.getEncodedSize(), 600000);                     // vs 2.2 MB raw
   EXPECT_EQ(wire::DecodeDepth(msg.depth).data, f.depth.data);  // lossless
   EXPECT_EQ(wire::DecodeMask(msg.mask_true).data, f.mask.data);
   const image::Rgb8 colour = wire::DecodeRgb(msg.color);
@@ -232,7 +233,7 @@ TEST(DepthNoiseTest, RangeIncidenceAndFlyingPixels) {
     for (int u = 0; u < w; ++u) z[v * w + u] = u < 4 ? 0.6f : 1.5f;
   }
   for (int u = 0; u < w; ++u) cosi[w + u] = 0.1f;  // ~84 degrees
-  z[2 * w + 7] = 4.5f;                               // beyond the range
+  z[2 * w + 7] = 4.5f;                             // beyond the range
   std::vector<uint16_t> out(w * 3, 9999);
   dut.Apply(z, cosi, w, PixelRect{0, 0, w, 3}, 0.0, /*noise_seed=*/3, &out);
   for (int u = 0; u < w; ++u) EXPECT_EQ(out[w + u], 0) << "grazing incidence gives no return";
@@ -301,10 +302,11 @@ TEST(DepthNoiseTest, TheCounterBasedDrawsHaveTheModelsStatisticsAndAreDeterminis
   }
   EXPECT_NEAR(table_sum, 0, 1e-3);
   EXPECT_NEAR(table_sq / 4096, 1.0, 1e-5);
-  std::printf("counter-based depth noise: mean %.3f mm, sd %.3f mm (model %.3f), dropouts %.4f, "
-              "within 1/2 sigma %.4f/%.4f\n",
-              1e3 * mean, 1e3 * sd, 1e3 * sigma, dropped / double(w * h), within_1 / double(n),
-              within_2 / double(n));
+  std::printf(
+      "counter-based depth noise: mean %.3f mm, sd %.3f mm (model %.3f), dropouts %.4f, "
+      "within 1/2 sigma %.4f/%.4f\n",
+      1e3 * mean, 1e3 * sd, 1e3 * sigma, dropped / double(w * h), within_1 / double(n),
+      within_2 / double(n));
 }
 
 }  // namespace

@@ -188,8 +188,8 @@ class TrackerSegmentationTest : public TrackerServiceTest {
     frame.depth = f.depth;
     frame.mask = f.mask_true;
     frame.X_CO = rig_.X_WC.inverse() * Eigen::Translation3d(hand_.ObjectCenter_W());
-    return camera::ToLcm(frame, rig_.camera_id, aurora::rgbd_frame_t::SOURCE_SIM,
-                         1000 * (seq + 1), seq, tick, /*compressed=*/true);
+    return camera::ToLcm(frame, rig_.camera_id, aurora::rgbd_frame_t::SOURCE_SIM, 1000 * (seq + 1),
+                         seq, tick, /*compressed=*/true);
   }
 
   aurora::hand_state_t HandState(const sim::JointVector& q, int64_t tick) {

@@ -1,32 +1,32 @@
 // The simulated rig in lockstep, in process: hand (the clock), camera and tracker on one
 // memq:// bus and one loop, driven by a scripted planner (a command at each segment end).
 // Two runs of the same seeded episode give byte-identical camera and hand messages.
+#include <gtest/gtest.h>
+
 #include <cstdio>
+#include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
-
+#include "aurora/episode_control_t.hpp"
 #include "aurora/hand_command_t.hpp"
 #include "aurora/hand_state_t.hpp"
+#include "aurora/mesh_t.hpp"
 #include "aurora/rgbd_frame_t.hpp"
 #include "common/bus/bus.h"
 #include "common/bus/channels.h"
 #include "common/bus/event_loop.h"
 #include "common/bus/service_host.h"
 #include "common/config/config_loader.h"
-#include "common/testing/service_fixture.h"
-#include "services/camera/camera_service.h"
-#include "services/hand/hand_service.h"
-#include "services/tracker/tracker_service.h"
-#include "services/fusion/fusion_service.h"
-#include "eval/metrics.h"
-#include "aurora/mesh_t.hpp"
-#include "aurora/episode_control_t.hpp"
 #include "common/mesh/object_library.h"
 #include "common/mesh/surface_sampling.h"
+#include "common/testing/service_fixture.h"
+#include "eval/metrics.h"
+#include "services/camera/camera_service.h"
+#include "services/fusion/fusion_service.h"
+#include "services/hand/hand_service.h"
+#include "services/tracker/tracker_service.h"
 
 namespace aurora {
 namespace {
@@ -44,11 +44,12 @@ Recording RunEpisode() {
   const std::string dir = AURORA_TEST_CONFIG_DIR;
   lcm::LCM lcm("memq://");
   bus::EventLoop loop(&lcm);
-  bus::ServiceHost<hand::HandService, config::HandOptions> hand(&lcm, &loop, "hand", dir + "/hand_lockstep.pbtxt");
-  bus::ServiceHost<camera::CameraService, config::CameraOptions> camera(&lcm, &loop, "camera",
-                                                              dir + "/camera_lockstep.pbtxt");
+  bus::ServiceHost<hand::HandService, config::HandOptions> hand(&lcm, &loop, "hand",
+                                                                dir + "/hand_lockstep.pbtxt");
+  bus::ServiceHost<camera::CameraService, config::CameraOptions> camera(
+      &lcm, &loop, "camera", dir + "/camera_lockstep.pbtxt");
   bus::ServiceHost<tracker::TrackerService, config::TrackerOptions> tracker(&lcm, &loop, "tracker",
-                                                                  dir + "/tracker.pbtxt");
+                                                                            dir + "/tracker.pbtxt");
   bus::Bus planner(&lcm, bus::BusOptions{"planner", 3600, 1000});
   Recording rec;
   const std::vector<int8_t> schedule = {aurora::hand_command_t::AXIS_POS_Z,
@@ -98,15 +99,16 @@ TEST(LockstepRigTest, TwoRunsOfOneSeededEpisodeGiveByteIdenticalCameraAndHandMes
   EXPECT_GE(a.states.size(), 90u);
   EXPECT_LE(a.states.size(), 96u);
   ASSERT_EQ(a.frames.size(), a.states.size());
-  for (size_t i = 0; i < a.frame_ticks.size(); ++i) ASSERT_EQ(a.frame_ticks[i], static_cast<int64_t>(i));
+  for (size_t i = 0; i < a.frame_ticks.size(); ++i)
+    ASSERT_EQ(a.frame_ticks[i], static_cast<int64_t>(i));
   ASSERT_EQ(a.frames.size(), b.frames.size());
   ASSERT_EQ(a.states.size(), b.states.size());
   for (size_t i = 0; i < a.frames.size(); ++i) ASSERT_EQ(a.frames[i], b.frames[i]) << "frame " << i;
   for (size_t i = 0; i < a.states.size(); ++i) ASSERT_EQ(a.states[i], b.states[i]) << "state " << i;
   // And the object did move: the first and last frames differ.
   EXPECT_NE(a.frames.front(), a.frames.back());
-  std::printf("lockstep: %zu frames and %zu hand states per run, byte-identical\n",
-              a.frames.size(), a.states.size());
+  std::printf("lockstep: %zu frames and %zu hand states per run, byte-identical\n", a.frames.size(),
+              a.states.size());
 }
 
 // The loop camera -> tracker -> fusion under the hand's clock with true poses: the fused
@@ -115,10 +117,14 @@ TEST(LockstepRigTest, TheFusedCloudOfTrueKeyframesLiesOnTheObjectAndGrows) {
   const std::string dir = AURORA_TEST_CONFIG_DIR;
   lcm::LCM lcm("memq://");
   bus::EventLoop loop(&lcm);
-  bus::ServiceHost<hand::HandService, config::HandOptions> hand(&lcm, &loop, "hand", dir + "/hand_lockstep.pbtxt");
-  bus::ServiceHost<camera::CameraService, config::CameraOptions> camera(&lcm, &loop, "camera", dir + "/camera_lockstep.pbtxt");
-  bus::ServiceHost<tracker::TrackerService, config::TrackerOptions> tracker(&lcm, &loop, "tracker", dir + "/tracker.pbtxt");
-  bus::ServiceHost<fusion::FusionService, config::FusionOptions> fusion(&lcm, &loop, "fusion", dir + "/fusion.pbtxt");
+  bus::ServiceHost<hand::HandService, config::HandOptions> hand(&lcm, &loop, "hand",
+                                                                dir + "/hand_lockstep.pbtxt");
+  bus::ServiceHost<camera::CameraService, config::CameraOptions> camera(
+      &lcm, &loop, "camera", dir + "/camera_lockstep.pbtxt");
+  bus::ServiceHost<tracker::TrackerService, config::TrackerOptions> tracker(&lcm, &loop, "tracker",
+                                                                            dir + "/tracker.pbtxt");
+  bus::ServiceHost<fusion::FusionService, config::FusionOptions> fusion(&lcm, &loop, "fusion",
+                                                                        dir + "/fusion.pbtxt");
   bus::Bus planner(&lcm, bus::BusOptions{"planner", 3600, 1000});
   const std::vector<int8_t> schedule = {aurora::hand_command_t::AXIS_POS_Z,
                                         aurora::hand_command_t::AXIS_NEG_X,
@@ -127,12 +133,14 @@ TEST(LockstepRigTest, TheFusedCloudOfTrueKeyframesLiesOnTheObjectAndGrows) {
   int64_t seq = 0, last_tick = -1;
   std::vector<aurora::point_cloud_t> clouds;
   std::vector<size_t> cloud_size_at_segment_end;
-  planner.Subscribe<aurora::point_cloud_t>(channels::kFusedCloud, [&](const aurora::point_cloud_t& c) { clouds.push_back(c); });
+  planner.Subscribe<aurora::point_cloud_t>(
+      channels::kFusedCloud, [&](const aurora::point_cloud_t& c) { clouds.push_back(c); });
   planner.Subscribe<aurora::hand_state_t>(channels::kHandState, [&](const aurora::hand_state_t& s) {
     if (s.tick <= last_tick) return;
     last_tick = s.tick;
     if (s.tick != 0 && !s.segment_done) return;
-    if (s.tick != 0) cloud_size_at_segment_end.push_back(clouds.empty() ? 0 : clouds.back().p_m.size());
+    if (s.tick != 0)
+      cloud_size_at_segment_end.push_back(clouds.empty() ? 0 : clouds.back().p_m.size());
     if (next >= schedule.size()) return;
     aurora::hand_command_t c{};
     c.utime = s.utime;
@@ -162,14 +170,16 @@ TEST(LockstepRigTest, TheFusedCloudOfTrueKeyframesLiesOnTheObjectAndGrows) {
   for (const auto& p : c.p_m) cloud.emplace_back(p[0], p[1], p[2]);
   int precise = 0, recalled = 0;
   for (const auto& p : cloud) precise += nearest(p, truth, [](const auto& x) { return x; }) < 0.005;
-  for (const auto& t : truth) recalled += nearest(t, cloud, [](const auto& x) { return x; }) < 0.005;
+  for (const auto& t : truth)
+    recalled += nearest(t, cloud, [](const auto& x) { return x; }) < 0.005;
   const double precision = double(precise) / cloud.size();
   const double recall = double(recalled) / truth.size();
   EXPECT_GT(precision, 0.97);
   EXPECT_GT(recall, 0.6);  // three segments, the palm side hidden: not all of it yet
   // The episode's end: fusion extracts the mesh.
   std::vector<aurora::mesh_t> meshes;
-  planner.Subscribe<aurora::mesh_t>(channels::kMesh, [&](const aurora::mesh_t& m) { meshes.push_back(m); });
+  planner.Subscribe<aurora::mesh_t>(channels::kMesh,
+                                    [&](const aurora::mesh_t& m) { meshes.push_back(m); });
   aurora::episode_control_t stop{};
   stop.command = aurora::episode_control_t::COMMAND_STOP;
   planner.Publish(channels::kEpisode, stop);
@@ -190,15 +200,16 @@ TEST(LockstepRigTest, TheFusedCloudOfTrueKeyframesLiesOnTheObjectAndGrows) {
   const mesh::MeshStats stats = mesh::ComputeStats(recon);
   std::printf("lockstep mesh: %d boundary / %d non-manifold edges\n", stats.boundary_edges,
               stats.nonmanifold_edges);
-  std::printf("lockstep mesh: %d triangles, closed %d, %.0f ms; Mesh F@2/5/10 %.3f/%.3f/%.3f, "
-              "PCD F@2/5/10 %.3f/%.3f/%.3f\n",
-              m.num_triangles, m.watertight, m.extraction_ms, mesh_f[0].f, mesh_f[1].f,
-              mesh_f[2].f, pcd_f[0].f, pcd_f[1].f, pcd_f[2].f);
-  std::printf("lockstep fusion: %zu keyframes, %zu points; at 5 mm precision %.3f recall %.3f "
-              "(clouds at segment ends: %zu, %zu, %zu)\n",
-              static_cast<size_t>(c.num_keyframes), cloud.size(), precision, recall,
-              cloud_size_at_segment_end[0], cloud_size_at_segment_end[1],
-              cloud_size_at_segment_end[2]);
+  std::printf(
+      "lockstep mesh: %d triangles, closed %d, %.0f ms; Mesh F@2/5/10 %.3f/%.3f/%.3f, "
+      "PCD F@2/5/10 %.3f/%.3f/%.3f\n",
+      m.num_triangles, m.watertight, m.extraction_ms, mesh_f[0].f, mesh_f[1].f, mesh_f[2].f,
+      pcd_f[0].f, pcd_f[1].f, pcd_f[2].f);
+  std::printf(
+      "lockstep fusion: %zu keyframes, %zu points; at 5 mm precision %.3f recall %.3f "
+      "(clouds at segment ends: %zu, %zu, %zu)\n",
+      static_cast<size_t>(c.num_keyframes), cloud.size(), precision, recall,
+      cloud_size_at_segment_end[0], cloud_size_at_segment_end[1], cloud_size_at_segment_end[2]);
 }
 
 }  // namespace

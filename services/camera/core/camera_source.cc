@@ -12,15 +12,16 @@ std::unique_ptr<CameraSource> MakeCameraSource(const config::CameraOptions& opti
                                                const config::Rig& rig) {
   if (options.clock() == config::CameraOptions::LOCKSTEP &&
       options.source() != config::CameraOptions::SIM) {
-    throw config::ConfigError(config_path +
-                              ": field 'clock' = LOCKSTEP needs source: SIM (the hand is the clock)");
+    throw config::ConfigError(
+        config_path + ": field 'clock' = LOCKSTEP needs source: SIM (the hand is the clock)");
   }
   switch (options.source()) {
     case config::CameraOptions::TEST_PATTERN:
       return std::make_unique<TestPatternSource>(rig.camera, options.test_pattern().num_frames());
     case config::CameraOptions::SIM: {
       if (!options.has_sim()) {
-        throw config::ConfigError(config_path + ": source: SIM needs a 'sim { sim_scene_file: ... }' block");
+        throw config::ConfigError(config_path +
+                                  ": source: SIM needs a 'sim { sim_scene_file: ... }' block");
       }
       return std::make_unique<SimSource>(
           rig,
@@ -29,7 +30,8 @@ std::unique_ptr<CameraSource> MakeCameraSource(const config::CameraOptions& opti
     }
     case config::CameraOptions::DATASET:
       if (!options.has_dataset()) {
-        throw config::ConfigError(config_path + ": source: DATASET needs a 'dataset { folder: ... }' block");
+        throw config::ConfigError(config_path +
+                                  ": source: DATASET needs a 'dataset { folder: ... }' block");
       }
       return std::make_unique<DatasetSource>(
           config::ResolveConfigPath(config_path, options.dataset().folder()), options.dataset());

@@ -1,11 +1,10 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
-
-#include <Eigen/Geometry>
 
 #include "common/config/rig_calibration.h"
 #include "common/image/image.h"
@@ -16,7 +15,7 @@ namespace aurora::camera {
 
 // One frame from a source, in plain buffers (no bus types).
 struct CameraFrame {
-  config::CameraModel camera;   // intrinsics of colour and depth (registered)
+  config::CameraModel camera;  // intrinsics of colour and depth (registered)
   image::Rgb8 color;
   image::Depth16 depth;
   std::optional<image::Mask8> mask;       // sim truth, or the dataset's masks/

@@ -34,7 +34,8 @@ std::vector<std::string> ListImages(const std::string& dir) {
   if (d == nullptr) return names;
   while (dirent* e = readdir(d)) {
     const std::string n = e->d_name;
-    const std::string ext = Lower(n.substr(n.rfind('.') == std::string::npos ? n.size() : n.rfind('.')));
+    const std::string ext =
+        Lower(n.substr(n.rfind('.') == std::string::npos ? n.size() : n.rfind('.')));
     if (ext == ".png" || ext == ".jpg" || ext == ".jpeg") names.push_back(n);
   }
   closedir(d);
@@ -85,7 +86,8 @@ DatasetSource::DatasetSource(const std::string& folder, const config::DatasetOpt
   camera_ = ReadCamK(folder_ + "/cam_K.txt");
   for (const char* sub : {"rgb", "depth"}) {
     if (!IsDir(folder_ + "/" + sub)) {
-      throw config::ConfigError(folder_ + ": no " + sub + "/ folder (YCBInEOAT layout: rgb/, depth/, masks/, cam_K.txt)");
+      throw config::ConfigError(folder_ + ": no " + sub +
+                                "/ folder (YCBInEOAT layout: rgb/, depth/, masks/, cam_K.txt)");
     }
   }
   rgb_ = ListImages(folder_ + "/rgb");
@@ -104,10 +106,9 @@ DatasetSource::DatasetSource(const std::string& folder, const config::DatasetOpt
   }
   for (size_t i = 0; i < rgb_.size(); ++i) {
     if (Stem(rgb_[i]) != Stem(depth_[i]) || (!masks_.empty() && Stem(rgb_[i]) != Stem(masks_[i]))) {
-      throw config::ConfigError(folder_ + ": frame " + std::to_string(i) + " is rgb/" + rgb_[i] +
-                                " but depth/" + depth_[i] +
-                                (masks_.empty() ? "" : " and masks/" + masks_[i]) +
-                                " (names must match)");
+      throw config::ConfigError(
+          folder_ + ": frame " + std::to_string(i) + " is rgb/" + rgb_[i] + " but depth/" +
+          depth_[i] + (masks_.empty() ? "" : " and masks/" + masks_[i]) + " (names must match)");
     }
   }
   // The first frame fixes the size; every frame is checked against it when read.
@@ -116,8 +117,8 @@ DatasetSource::DatasetSource(const std::string& folder, const config::DatasetOpt
     const image::Depth16 d = image::ReadPngDepth(folder_ + "/depth/" + depth_[0]);
     if (c.width != d.width || c.height != d.height) {
       throw config::ConfigError(folder_ + ": rgb/" + rgb_[0] + " is " + std::to_string(c.width) +
-                                "x" + std::to_string(c.height) + " but depth/" + depth_[0] + " is " +
-                                std::to_string(d.width) + "x" + std::to_string(d.height));
+                                "x" + std::to_string(c.height) + " but depth/" + depth_[0] +
+                                " is " + std::to_string(d.width) + "x" + std::to_string(d.height));
     }
     camera_.width_px = c.width;
     camera_.height_px = c.height;
@@ -158,7 +159,8 @@ bool DatasetSource::Next(int64_t seq, const std::optional<HandSnapshot>&, uint64
   // Depth to the wire's millimetres.
   if (std::abs(options_.depth_scale_m() - 0.001) > 1e-12) {
     for (uint16_t& d : out->depth.data) {
-      d = static_cast<uint16_t>(std::min(65535.0, std::round(d * options_.depth_scale_m() * 1000.0)));
+      d = static_cast<uint16_t>(
+          std::min(65535.0, std::round(d * options_.depth_scale_m() * 1000.0)));
     }
   }
   return true;

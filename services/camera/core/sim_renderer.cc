@@ -1,4 +1,3 @@
-#include "common/sim/sim_scene.h"
 #include "services/camera/core/sim_renderer.h"
 
 #include <embree3/rtcore.h>
@@ -8,6 +7,8 @@
 #include <limits>
 #include <stdexcept>
 #include <vector>
+
+#include "common/sim/sim_scene.h"
 
 namespace aurora::camera {
 namespace {
@@ -185,7 +186,8 @@ PixelRect SimRenderer::VisibleRect(const Eigen::Isometry3d& X_CO,
   // The projection of the cube around a sphere bounds the sphere's.
   auto add_sphere = [&](const Eigen::Vector3d& c, double r) {
     for (int i = 0; i < 8; ++i) {
-      const Eigen::Vector3d p = c + r * Eigen::Vector3d(i & 1 ? 1 : -1, i & 2 ? 1 : -1, i & 4 ? 1 : -1);
+      const Eigen::Vector3d p =
+          c + r * Eigen::Vector3d(i & 1 ? 1 : -1, i & 2 ? 1 : -1, i & 4 ? 1 : -1);
       if (p.z() <= 1e-3) {  // reaches behind the camera: the whole image
         umin = vmin = -1e18;
         umax = vmax = 1e18;

@@ -1,17 +1,16 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <memory>
 #include <vector>
 
-#include <Eigen/Geometry>
-
 #include "common/config/rig_calibration.h"
 #include "common/image/image.h"
 #include "common/mesh/object_library.h"
-#include "services/camera/core/solid_texture.h"
 #include "common/sim/hand_model.h"
 #include "services/camera/core/depth_noise.h"
+#include "services/camera/core/solid_texture.h"
 #include "services/camera/proto/camera_options.pb.h"
 
 namespace aurora::camera {
@@ -19,11 +18,11 @@ namespace aurora::camera {
 // One rendered RGB-D frame with its truth.
 struct SimFrame {
   image::Rgb8 color;
-  image::Depth16 depth;        // measured: noise, dropouts, flying pixels, 1 mm steps
-  image::Mask8 mask;           // 255 where the object is the first surface hit (truth)
+  image::Depth16 depth;             // measured: noise, dropouts, flying pixels, 1 mm steps
+  image::Mask8 mask;                // 255 where the object is the first surface hit (truth)
   std::vector<float> true_depth_m;  // noise-free depth of the first surface, 0 = nothing
   Eigen::Isometry3d X_CO = Eigen::Isometry3d::Identity();
-  PixelRect rect;              // the pixels ray cast this frame (object and hand)
+  PixelRect rect;  // the pixels ray cast this frame (object and hand)
 };
 
 // The simulated RGB-D camera: ray casts the object (an Embree instance at X_CO) and the
@@ -34,8 +33,8 @@ struct SimFrame {
 // and deterministic: a frame is a pure function of (pose, joints, seed).
 class SimRenderer {
  public:
-  SimRenderer(const config::Rig& rig, const mesh::ObjectModel& object,
-              const sim::HandModel& hand, const config::SimCameraOptions& options);
+  SimRenderer(const config::Rig& rig, const mesh::ObjectModel& object, const sim::HandModel& hand,
+              const config::SimCameraOptions& options);
   ~SimRenderer();
   SimRenderer(const SimRenderer&) = delete;
   SimRenderer& operator=(const SimRenderer&) = delete;

@@ -1,6 +1,5 @@
 #include "services/camera/core/sim_source.h"
 
-
 namespace aurora::camera {
 
 SimSource::SimSource(const config::Rig& rig, sim::SimScene scene,

@@ -69,9 +69,9 @@ CameraFrame TestPatternSource::Render(int64_t seq) const {
   out.mask = std::move(mask);
   // The disc's frame: centre on its plane, z along the optical axis, turning with phase.
   Eigen::Isometry3d X_CO = Eigen::Isometry3d::Identity();
-  X_CO.translation() = Eigen::Vector3d((u0 - camera_.cx_px) / camera_.fx_px * kDiscDepthM,
-                                       (v0 - camera_.cy_px) / camera_.fy_px * kDiscDepthM,
-                                       kDiscDepthM);
+  X_CO.translation() =
+      Eigen::Vector3d((u0 - camera_.cx_px) / camera_.fx_px * kDiscDepthM,
+                      (v0 - camera_.cy_px) / camera_.fy_px * kDiscDepthM, kDiscDepthM);
   X_CO.linear() = Eigen::AngleAxisd(phase, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   out.X_CO = X_CO;
   return out;

@@ -1,12 +1,12 @@
 #include "services/fusion/core/fusion.h"
 
-#include <algorithm>
-#include <cmath>
-
 #include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+
+#include <algorithm>
+#include <cmath>
 
 namespace aurora::fusion {
 namespace {
@@ -131,7 +131,8 @@ std::vector<FusedPoint> Fusion::Cloud() const {
   for (const auto& [key, vx] : sorted) {
     FusedPoint p;
     p.p_O = (vx->sum_p / vx->count).cast<float>();
-    const Eigen::Vector3d view = vx->sum_view.norm() > 0 ? vx->sum_view.normalized() : Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d view =
+        vx->sum_view.norm() > 0 ? vx->sum_view.normalized() : Eigen::Vector3d::UnitZ();
     p.view_dir_O = view.cast<float>();
     p.observations = vx->count;
     out.push_back(p);

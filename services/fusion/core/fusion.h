@@ -1,10 +1,9 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <unordered_map>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "common/config/rig_calibration.h"
 #include "services/fusion/proto/fusion_options.pb.h"

@@ -1,15 +1,15 @@
 #include "services/fusion/core/mesh_extraction.h"
 
-#include "services/fusion/core/hole_filling.h"
-#include "services/fusion/core/manifold_repair.h"
+#include <open3d/geometry/KDTreeSearchParam.h>
+#include <open3d/geometry/PointCloud.h>
+#include <open3d/geometry/TriangleMesh.h>
 
 #include <algorithm>
 #include <chrono>
 #include <stdexcept>
 
-#include <open3d/geometry/KDTreeSearchParam.h>
-#include <open3d/geometry/PointCloud.h>
-#include <open3d/geometry/TriangleMesh.h>
+#include "services/fusion/core/hole_filling.h"
+#include "services/fusion/core/manifold_repair.h"
 
 namespace aurora::fusion {
 
@@ -25,7 +25,8 @@ mesh::TriangleMesh FromOpen3d(const open3d::geometry::TriangleMesh& m) {
 
 }  // namespace
 
-MeshResult ExtractMesh(const std::vector<FusedPoint>& cloud, const config::MeshingOptions& options) {
+MeshResult ExtractMesh(const std::vector<FusedPoint>& cloud,
+                       const config::MeshingOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   if (static_cast<int>(cloud.size()) < std::max(50, options.normal_neighbours())) {
     throw std::invalid_argument("cannot mesh a cloud of " + std::to_string(cloud.size()) +

@@ -10,7 +10,7 @@ namespace aurora::fusion {
 
 struct MeshResult {
   mesh::TriangleMesh mesh;
-  bool closed = false;   // every edge shared by exactly two triangles
+  bool closed = false;  // every edge shared by exactly two triangles
   double seconds = 0;
 };
 

@@ -1,9 +1,8 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <memory>
 #include <string>
-
-#include <Eigen/Geometry>
 
 #include "common/sim/hand_model.h"
 #include "services/hand/proto/hand_options.pb.h"

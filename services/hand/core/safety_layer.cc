@@ -87,10 +87,10 @@ Verdict SafetyLayer::Submit(const HandCommand& c, int64_t now_utime) {
   const auto session_it = last_session_.find(c.source);
   if (c.source_session != 0 && session_it != last_session_.end()) {
     if (c.source_session < session_it->second && c.axis != kAxisStop) {
-      return Refuse(Refusal::kEarlierSession,
-                    Describe(c) + ": from an earlier run of '" + c.source + "' (session " +
-                        std::to_string(c.source_session) + ", current " +
-                        std::to_string(session_it->second) + ")");
+      return Refuse(Refusal::kEarlierSession, Describe(c) + ": from an earlier run of '" +
+                                                  c.source + "' (session " +
+                                                  std::to_string(c.source_session) + ", current " +
+                                                  std::to_string(session_it->second) + ")");
     }
     if (c.source_session > session_it->second) last_seq_.erase(c.source);
   }

@@ -98,7 +98,7 @@ class SafetyLayer {
   HandMode mode_ = HandMode::kIdle;
   std::string stop_reason_;
   std::string last_refusal_;
-  std::map<std::string, int64_t> last_seq_;  // per source
+  std::map<std::string, int64_t> last_seq_;      // per source
   std::map<std::string, int64_t> last_session_;  // per source: the newest source_session seen
   std::string active_source_;
   int64_t last_heard_utime_ = 0;  // from active_source_

@@ -45,7 +45,8 @@ void ImplicitSurfaceGp::Factor(const std::vector<uint32_t>& S,
   for (Eigen::Index a = 0; a < n; ++a) {
     K_(a, a) = 1.0;
     for (Eigen::Index b = a + 1; b < n; ++b) {
-      K_(b, a) = (*kernel_)((X_[S[static_cast<size_t>(a)]] - X_[S[static_cast<size_t>(b)]]).squaredNorm());
+      K_(b, a) =
+          (*kernel_)((X_[S[static_cast<size_t>(a)]] - X_[S[static_cast<size_t>(b)]]).squaredNorm());
     }
   }
   // K + sigma_n^2 I; in floating point a thin-plate K on close points can lose definiteness,

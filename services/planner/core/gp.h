@@ -1,11 +1,10 @@
 #pragma once
 
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <cmath>
 #include <memory>
 #include <vector>
-
-#include <Eigen/Cholesky>
-#include <Eigen/Core>
 
 #include "common/geometry/point_index.h"
 #include "services/planner/proto/planner_options.pb.h"

@@ -11,13 +11,13 @@ ActionMapping MapNbvToAction(const Eigen::Vector3d& u_O, const Eigen::Vector3d& 
                              const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_WC,
                              double parallel_epsilon) {
   ActionMapping m;
-  m.d_W = (X_WO.linear() * u_O).normalized();                          // (A.16)
+  m.d_W = (X_WO.linear() * u_O).normalized();  // (A.16)
   m.v_W = (X_WC.translation() - X_WO * c_O).normalized();
   const double cos_theta = std::clamp(m.v_W.dot(m.d_W), -1.0, 1.0);
-  m.theta_rad = std::acos(cos_theta);                                   // (A.17)
+  m.theta_rad = std::acos(cos_theta);  // (A.17)
   const Eigen::Vector3d cross = m.d_W.cross(m.v_W);
   if (cross.norm() >= parallel_epsilon) {
-    m.omega_W = m.theta_rad * cross.normalized();                       // (A.18, A.20)
+    m.omega_W = m.theta_rad * cross.normalized();  // (A.18, A.20)
   } else if (cos_theta > 0) {
     m.alignment = ActionMapping::Alignment::kParallel;
     m.theta_rad = 0;
@@ -37,7 +37,7 @@ ActionMapping MapNbvToAction(const Eigen::Vector3d& u_O, const Eigen::Vector3d& 
     m.omega_W = m.theta_rad * k.normalized();
   }
   for (size_t i = 0; i < kActions.size(); ++i) {
-    m.scores[i] = sim::AxisDirection_W(kActions[i]).dot(m.omega_W);   // a^T omega (A.21)
+    m.scores[i] = sim::AxisDirection_W(kActions[i]).dot(m.omega_W);  // a^T omega (A.21)
   }
   if (m.alignment == ActionMapping::Alignment::kParallel) {
     double best = -1;
@@ -49,8 +49,8 @@ ActionMapping MapNbvToAction(const Eigen::Vector3d& u_O, const Eigen::Vector3d& 
       }
     }
   } else if (m.alignment == ActionMapping::Alignment::kGeneral) {
-    m.best = static_cast<size_t>(std::max_element(m.scores.begin(), m.scores.end()) -
-                                 m.scores.begin());
+    m.best =
+        static_cast<size_t>(std::max_element(m.scores.begin(), m.scores.end()) - m.scores.begin());
   }
   return m;
 }

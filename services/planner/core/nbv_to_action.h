@@ -1,10 +1,9 @@
 #pragma once
 
-#include <array>
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
+#include <vector>
 
 #include "services/planner/core/strategy.h"
 
@@ -20,8 +19,8 @@ struct ActionMapping {
   double theta_rad = 0;                               // (A.17)
   Eigen::Vector3d omega_W = Eigen::Vector3d::Zero();  // theta k (A.18, A.20)
   Alignment alignment = Alignment::kGeneral;
-  std::array<double, kActions.size()> scores{};       // a^T omega per kActions entry
-  size_t best = 0;                                     // index into kActions (A.21)
+  std::array<double, kActions.size()> scores{};  // a^T omega per kActions entry
+  size_t best = 0;                               // index into kActions (A.21)
 };
 
 // Maps the object-frame NBV `u_O` to an action. `c_O`: the object centre (the rays' origin)

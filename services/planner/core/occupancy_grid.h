@@ -1,13 +1,12 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "services/planner/proto/planner_options.pb.h"
 

@@ -1,11 +1,10 @@
 #include "services/planner/core/ray_gpis.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
-
-#include <Eigen/Eigenvalues>
 
 #include "common/geometry/angles.h"
 #include "common/geometry/point_index.h"
@@ -25,17 +24,26 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 // Gauss-Legendre nodes and weights on [-1, 1], 1 to 5 points.
 void GaussLegendre(int n, std::vector<double>* x, std::vector<double>* w) {
   switch (n) {
-    case 1: *x = {0.0}; *w = {2.0}; break;
-    case 2: *x = {-0.5773502691896258, 0.5773502691896258}; *w = {1.0, 1.0}; break;
-    case 3: *x = {-0.7745966692414834, 0.0, 0.7745966692414834};
-            *w = {0.5555555555555556, 0.8888888888888888, 0.5555555555555556}; break;
-    case 4: *x = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563, 0.8611363115940526};
-            *w = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461, 0.3478548451374538};
-            break;
-    default: *x = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831,
-                   0.9061798459386640};
-             *w = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
-                   0.4786286704993665, 0.2369268850561891};
+    case 1:
+      *x = {0.0};
+      *w = {2.0};
+      break;
+    case 2:
+      *x = {-0.5773502691896258, 0.5773502691896258};
+      *w = {1.0, 1.0};
+      break;
+    case 3:
+      *x = {-0.7745966692414834, 0.0, 0.7745966692414834};
+      *w = {0.5555555555555556, 0.8888888888888888, 0.5555555555555556};
+      break;
+    case 4:
+      *x = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563, 0.8611363115940526};
+      *w = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461, 0.3478548451374538};
+      break;
+    default:
+      *x = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831, 0.9061798459386640};
+      *w = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889, 0.4786286704993665,
+            0.2369268850561891};
   }
 }
 
@@ -175,7 +183,7 @@ void InterpolationWeights(const Eigen::Vector3d& u, const std::vector<Eigen::Vec
   double sum = 0;
   for (size_t j = 0; j < hit_dirs.size(); ++j) {
     const double cos_ij = u.dot(hit_dirs[j]);
-    if (cos_ij < gamma) continue;                           // H_i (A.7)
+    if (cos_ij < gamma) continue;                            // H_i (A.7)
     const double w = std::exp((cos_ij - 1.0) / tau_interp);  // numerator of (A.8)
     hit_indices->push_back(j);
     weights->push_back(w);

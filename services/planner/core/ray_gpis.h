@@ -1,9 +1,8 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "services/planner/proto/planner_options.pb.h"
 
@@ -29,8 +28,8 @@ void InterpolationWeights(const Eigen::Vector3d& u, const std::vector<Eigen::Vec
 // solid angle (one sample at each cell's centre), times Gauss-Legendre nodes over the radial
 // band [t0 - delta_t, t0 + delta_t] (clipped at 0). Points are c + t r w; the weights integrate
 // t^2 dt dOmega, i.e. the volume element dx / r^3.
-void ReceptiveField(const config::RayGpisOptions& options, const Eigen::Vector3d& c,
-                    double r_m, const Eigen::Vector3d& u, double t0, Eigen::Matrix3Xd* points,
+void ReceptiveField(const config::RayGpisOptions& options, const Eigen::Vector3d& c, double r_m,
+                    const Eigen::Vector3d& u, double t0, Eigen::Matrix3Xd* points,
                     std::vector<double>* weights);
 
 // A fixed set of unit directions, indexed for "which rays from the origin can pass within a
@@ -61,10 +60,10 @@ struct RayField {
   double d1nn_m = 0;                            // median 1-NN spacing of P_t
   std::vector<Eigen::Vector3d> u;               // unit directions u_i
   std::vector<Kind> kind;
-  std::vector<double> t0;                       // anchor depth, units of r; NaN if excluded
-  std::vector<double> U;                        // equation 4, units of r^3; 0 if excluded
-  std::vector<double> eta;                      // equation 5; 0 if excluded
-  int best = -1;                                // u* (equation 6); -1: no candidate
+  std::vector<double> t0;   // anchor depth, units of r; NaN if excluded
+  std::vector<double> U;    // equation 4, units of r^3; 0 if excluded
+  std::vector<double> eta;  // equation 5; 0 if excluded
+  int best = -1;            // u* (equation 6); -1: no candidate
   int num_hits = 0, num_misses = 0, num_interpolated = 0;
   // Timings: KD-tree and 1-NN spacing, ray casting and anchors, GP fit and receptive-field
   // variance, novelty and the arg max.

@@ -2,9 +2,9 @@
 
 #include <string>
 
-#include "services/planner/proto/planner_options.pb.h"
 #include "services/planner/core/ray_gpis.h"
 #include "services/planner/core/strategy.h"
+#include "services/planner/proto/planner_options.pb.h"
 
 namespace aurora::planner {
 

@@ -6,8 +6,8 @@
 
 #include "services/planner/core/pb_nbv.h"
 #include "services/planner/core/random_strategy.h"
-#include "services/planner/core/volumetric_ig.h"
 #include "services/planner/core/ray_gpis_strategy.h"
+#include "services/planner/core/volumetric_ig.h"
 
 namespace aurora::planner {
 
@@ -41,8 +41,8 @@ Factory RayGpisVariant(void (config::RayGpisOptions::*ablate)(bool)) {
 
 // Every strategy, by name: the one list that StrategyNames and MakeStrategy read.
 const std::vector<std::pair<std::string, Factory>>& Registry() {
-  using sim::Axis;
   using config::PlannerOptions;
+  using sim::Axis;
   static const auto* registry = new std::vector<std::pair<std::string, Factory>>{
       {"x", [](const std::string& n, const PlannerOptions&) { return Schedule(n, {Axis::kNegX}); }},
       {"y", [](const std::string& n, const PlannerOptions&) { return Schedule(n, {Axis::kNegY}); }},
@@ -91,7 +91,8 @@ std::unique_ptr<Strategy> MakeStrategy(const std::string& name,
   }
   std::string known;
   for (const std::string& n : StrategyNames()) known += (known.empty() ? "" : ", ") + n;
-  throw std::invalid_argument("unknown planner strategy '" + name + "' (built so far: " + known + ")");
+  throw std::invalid_argument("unknown planner strategy '" + name + "' (built so far: " + known +
+                              ")");
 }
 
 }  // namespace aurora::planner

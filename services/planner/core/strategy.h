@@ -1,13 +1,12 @@
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 #include "common/sim/hand_model.h"
 #include "services/planner/proto/planner_options.pb.h"
@@ -20,20 +19,20 @@ inline constexpr std::array<sim::Axis, 3> kActions = {sim::Axis::kNegX, sim::Axi
 
 // What a strategy sees at a planning step (the planner service fills it from the bus).
 struct PlanningInput {
-  int step = 0;                               // 0 for the episode's first action
-  uint64_t seed = 0;                          // for randomised strategies; fixed per episode
-  std::vector<Eigen::Vector3f> points_O;      // the fused cloud P_t, object frame O
-  std::vector<Eigen::Vector3f> view_dirs_O;   // per point, unit towards the camera; may be empty
+  int step = 0;                              // 0 for the episode's first action
+  uint64_t seed = 0;                         // for randomised strategies; fixed per episode
+  std::vector<Eigen::Vector3f> points_O;     // the fused cloud P_t, object frame O
+  std::vector<Eigen::Vector3f> view_dirs_O;  // per point, unit towards the camera; may be empty
   Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();  // object in the hand frame W, now
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();  // camera in W (rig calibration)
-  double segment_rotation_rad = 0;            // nominal rotation of one segment
+  double segment_rotation_rad = 0;                         // nominal rotation of one segment
 };
 
 // A strategy's answer: the action, a score for every action, and (for the active
 // strategies) the diagnostics a plan record carries.
 struct Decision {
   sim::Axis action = sim::Axis::kPosZ;
-  std::array<float, 3> scores{};  // one per kActions entry
+  std::array<float, 3> scores{};                        // one per kActions entry
   Eigen::Vector3d nbv_dir_O = Eigen::Vector3d::Zero();  // unit next-best-view direction
   Eigen::Vector3d nbv_dir_W = Eigen::Vector3d::Zero();
   int num_directions = 0, num_hits = 0, num_misses = 0, num_interpolated = 0;

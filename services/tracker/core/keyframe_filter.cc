@@ -23,7 +23,8 @@ double Se3LogNorm(const Eigen::Isometry3d& T) {
   // V^-1 = I - 1/2 [phi] + (1/theta^2)(1 - (theta sin theta) / (2 (1 - cos theta))) [phi]^2
   Eigen::Matrix3d V_inv = Eigen::Matrix3d::Identity() - 0.5 * Hat(phi);
   if (theta > 1e-8) {
-    const double c = (1.0 - theta * std::sin(theta) / (2.0 * (1.0 - std::cos(theta)))) / (theta * theta);
+    const double c =
+        (1.0 - theta * std::sin(theta) / (2.0 * (1.0 - std::cos(theta)))) / (theta * theta);
     V_inv += c * Hat(phi) * Hat(phi);
   }
   const Eigen::Vector3d rho = V_inv * T.translation();

@@ -1,8 +1,7 @@
 #pragma once
 
-#include <optional>
-
 #include <Eigen/Geometry>
+#include <optional>
 
 #include "services/tracker/proto/tracker_options.pb.h"
 

@@ -34,11 +34,13 @@ Eigen::Isometry3d NoisyTruePoseSource::Error(double t_s) const {
   double e[6];
   for (int c = 0; c < 6; ++c) {
     e[c] = 0;
-    for (const Term& t : terms_[c]) e[c] += t.amplitude * std::sin(t.omega_rad_s * t_s + t.phase_rad);
+    for (const Term& t : terms_[c])
+      e[c] += t.amplitude * std::sin(t.omega_rad_s * t_s + t.phase_rad);
   }
   const Eigen::Vector3d rot(e[0], e[1], e[2]);
   Eigen::Isometry3d E = Eigen::Isometry3d::Identity();
-  if (rot.norm() > 0) E.linear() = Eigen::AngleAxisd(rot.norm(), rot.normalized()).toRotationMatrix();
+  if (rot.norm() > 0)
+    E.linear() = Eigen::AngleAxisd(rot.norm(), rot.normalized()).toRotationMatrix();
   E.translation() = Eigen::Vector3d(e[3], e[4], e[5]);
   return E;
 }

@@ -1,9 +1,8 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <memory>
 #include <optional>
-
-#include <Eigen/Geometry>
 
 #include "services/tracker/proto/tracker_options.pb.h"
 
