@@ -16,9 +16,12 @@ namespace {
 
 constexpr int64_t kS = 1000000;
 
+// Fusion's n-th cloud of an episode holds n keyframes and has seq n-1; here n = points.
 aurora::point_cloud_t Cloud(int64_t utime, int points) {
   aurora::point_cloud_t c{};
   c.utime = utime;
+  c.seq = points - 1;
+  c.num_keyframes = c.keyframes_through = points;
   c.num_points = points;
   c.p_m.assign(points, std::vector<float>{0.01f * points, 0, 0});
   return c;
@@ -41,6 +44,20 @@ TEST(EpisodeRecorderTest, TheTimelineHoldsTheLatestCloudByItsUtimeNotByArrival) 
   EXPECT_EQ(r.cloud_at_second[4].size(), 3u);
   EXPECT_EQ(r.cloud.num_points, 3);
   EXPECT_FALSE(r.finished);  // no mesh yet
+}
+
+TEST(EpisodeRecorderTest, ALateOlderCloudDoesNotReplaceTheNewestANewEpisodeStartsAgain) {
+  EpisodeRecorder dut_;
+  dut_.OnHandState(100 * kS);
+  dut_.OnCloud(Cloud(101 * kS, 1));
+  dut_.OnCloud(Cloud(103 * kS, 3));
+  dut_.OnCloud(Cloud(102 * kS, 2));  // reordered on the bus: came after the newer one
+  EpisodeRecord r = dut_.Finish();
+  EXPECT_EQ(r.cloud.num_points, 3);
+  EXPECT_EQ(r.cloud.seq, 2);
+  dut_.OnCloud(Cloud(200 * kS, 1));  // seq 0 with one keyframe: fusion began a new episode
+  r = dut_.Finish();
+  EXPECT_EQ(r.cloud.num_points, 1);
 }
 
 TEST(EpisodeRecorderTest, FramesNeverAnsweredCountAsMissingAndMalformedMessagesAreSkipped) {

@@ -1,7 +1,8 @@
+#include "services/tracker/core/segmentation.h"
+
 #include <gtest/gtest.h>
 
 #include "common/config/config_loader.h"
-#include "services/tracker/core/segmentation.h"
 #include "services/tracker/testing/synthetic_depth_scene.h"
 
 namespace aurora::tracker {

@@ -1,10 +1,11 @@
+#include "services/hand/core/safety_layer.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 
 #include "common/config/config_loader.h"
-#include "services/hand/core/safety_layer.h"
 
 namespace aurora::hand {
 namespace {

@@ -1,5 +1,7 @@
 // The simulated camera: rendered depth against analytic ray casting of a known shape, the
 // mask as the projection of the object, frame conventions, noise statistics, determinism.
+#include "services/camera/core/sim_renderer.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,7 +15,6 @@
 #include "common/wire/pose_wire.h"
 #include "services/camera/camera_service.h"
 #include "services/camera/core/depth_noise.h"
-#include "services/camera/core/sim_renderer.h"
 
 namespace aurora::camera {
 namespace {
