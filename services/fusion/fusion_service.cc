@@ -108,6 +108,12 @@ void FusionService::OnCloudRequest(const aurora::cloud_request_t&) {
   PublishCloud(last_utime_, last_keyframe_id_);
 }
 
+void FusionService::MarkDone(int32_t keyframe_id) {
+  integrated_.insert(keyframe_id);
+  while (integrated_.count(through_) != 0) ++through_;
+  keyframes_through_ = through_;
+}
+
 void FusionService::OnPose(const aurora::object_pose_t& pose) {
   announced_ = std::max(announced_, pose.num_keyframes);
 }
@@ -184,9 +190,7 @@ void FusionService::OnKeyframe(const aurora::keyframe_t& msg) {
     ++keyframes_refused_;
     context_.status->ReportError(e.what());
     // Not asked for again (it would come back the same); the planner need not wait for it.
-    integrated_.insert(msg.keyframe_id);
-    while (integrated_.count(through_) != 0) ++through_;
-    keyframes_through_ = through_;
+    MarkDone(msg.keyframe_id);
     return;
   }
   const double t0 = clock::MonotonicSeconds();
@@ -194,10 +198,7 @@ void FusionService::OnKeyframe(const aurora::keyframe_t& msg) {
   last_integrate_us_ = static_cast<int64_t>(1e6 * (clock::MonotonicSeconds() - t0));
   cloud_points_ = static_cast<int64_t>(fusion_.size());
   last_utime_ = std::max(last_utime_, msg.utime);
-  integrated_.insert(kf.id);
-  while (integrated_.count(through_) != 0) ++through_;
-  keyframes_through_ = through_;
-  announced_ = std::max(announced_, through_);
+  MarkDone(kf.id);
   last_keyframe_id_ = kf.id;
   PublishCloud(last_utime_, kf.id);
 }

@@ -42,6 +42,8 @@ class FusionService {
   void OnEpisode(const aurora::episode_control_t& control);
   void OnPose(const aurora::object_pose_t& pose);
   void RequestMissing();
+  // A keyframe id is done (integrated, or refused for good): through_ moves past it.
+  void MarkDone(int32_t keyframe_id);
   void OnCloudRequest(const aurora::cloud_request_t& request);
   void PublishCloud(int64_t utime, int32_t last_keyframe_id);
 

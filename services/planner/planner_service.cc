@@ -87,16 +87,7 @@ PlannerService::PlannerService(const config::PlannerOptions& options,
                                           [this](const aurora::mesh_t&) { stop_unacked_ = false; });
   wait_timer_ = context_.loop->AddPeriodic(0.1, [this] {
     ResendUnacknowledged();
-    if (stop_unacked_ && clock::MonotonicSeconds() - stop_sent_s_ >= options_.stop_retry_s()) {
-      if (stops_sent_ > options_.command_retries()) {
-        stop_unacked_ = false;
-        context_.status->ReportError("no mesh from fusion after " + std::to_string(stops_sent_) +
-                                     " episode STOPs; giving up");
-      } else {
-        ++stops_resent_;
-        PublishStop();
-      }
-    }
+    RepeatUnansweredStop();
     MaybePlan();
   });
 }
@@ -311,6 +302,18 @@ void PlannerService::EndEpisode(int64_t utime) {
   stop_unacked_ = true;
   PublishStop();
   done_ = true;
+}
+
+void PlannerService::RepeatUnansweredStop() {
+  if (!stop_unacked_ || clock::MonotonicSeconds() - stop_sent_s_ < options_.stop_retry_s()) return;
+  if (stops_sent_ > options_.command_retries()) {
+    stop_unacked_ = false;
+    context_.status->ReportError("no mesh from fusion after " + std::to_string(stops_sent_) +
+                                 " episode STOPs; giving up");
+    return;
+  }
+  ++stops_resent_;
+  PublishStop();
 }
 
 void PlannerService::PublishStop() {

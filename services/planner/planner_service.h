@@ -62,6 +62,7 @@ class PlannerService {
   void Command(int8_t axis, int64_t utime);
   void ResendUnacknowledged();
   void PublishStop();
+  void RepeatUnansweredStop();  // every stop_retry_s until fusion's mesh is seen
   void EndEpisode(int64_t utime);
 
   const config::PlannerOptions options_;
