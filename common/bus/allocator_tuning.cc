@@ -9,4 +9,6 @@ void KeepLargeBuffersInHeap() {
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
 }
 
+void ReturnFreeMemory() { malloc_trim(0); }
+
 }  // namespace aurora::bus

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "aurora/keyframe_request_t.hpp"
+#include "common/bus/allocator_tuning.h"
 #include "common/bus/channels.h"
 #include "common/clock/clock.h"
 #include "common/wire/image_wire.h"
@@ -190,6 +191,9 @@ void FusionService::OnEpisode(const aurora::episode_control_t& control) {
     missing_seen_.clear();
     mesh_.reset();
     mesh_keyframes_ = -1;
+    // The last episode's keyframes and mesh are gone: their pages go back to the system, so
+    // that RSS follows this episode and not the largest of the session.
+    bus::ReturnFreeMemory();
     return;
   }
   if (control.command != aurora::episode_control_t::COMMAND_STOP) return;

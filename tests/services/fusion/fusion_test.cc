@@ -4,6 +4,7 @@
 #include "services/fusion/core/fusion.h"
 
 #include <gtest/gtest.h>
+#include <malloc.h>
 
 #include <algorithm>
 #include <cmath>
@@ -17,6 +18,7 @@
 #include "common/testing/service_fixture.h"
 #include "common/wire/image_wire.h"
 #include "services/camera/core/sim_renderer.h"
+#include "services/fusion/core/mesh_extraction.h"
 #include "services/fusion/fusion_service.h"
 
 namespace aurora::fusion {
@@ -114,6 +116,32 @@ TEST_F(FusionTest, MemoryIsBoundedByTheVoxelGrid) {
   // twister and with the counter-based draws alike: 2x was the edge of that spread.)
   EXPECT_LT(dut.size(), once * 5 / 2);
   EXPECT_EQ(dut.keyframes(), 6);
+}
+
+// Episodes back to back (integrate, mesh, reset) leave nothing behind: the heap in use after
+// each reset is the same (a reset that kept the keyframes or the voxels would add ~1 MB per
+// episode here). The first episode is not compared: libraries set up their statics in it.
+TEST_F(FusionTest, AnEpisodeLeavesNoHeapBehindAfterItsReset) {
+  std::vector<DepthKeyframe> keyframes;
+  for (int k = 0; k < 4; ++k) keyframes.push_back(Keyframe(k * kPi / 2, false, 10 + k));
+  Fusion dut(options_);
+  std::vector<size_t> in_use;
+  for (int episode = 0; episode < 4; ++episode) {
+    for (const DepthKeyframe& kf : keyframes) dut.Integrate(kf);
+    {
+      const MeshResult mesh = ExtractMesh(dut.Cloud(), dut.kept_keyframes(), options_.meshing());
+      EXPECT_GT(mesh.mesh.triangles.size(), 100u);
+    }
+    dut.Reset();
+    in_use.push_back(mallinfo2().uordblks);
+  }
+  for (size_t e = 2; e < in_use.size(); ++e) {
+    EXPECT_NEAR(static_cast<double>(in_use[e]), static_cast<double>(in_use[1]), 16 * 1024)
+        << "episode " << e;
+  }
+  // And the episode's state is large enough that keeping it would show.
+  for (const DepthKeyframe& kf : keyframes) dut.Integrate(kf);
+  EXPECT_GT(static_cast<double>(mallinfo2().uordblks), in_use[1] + 256.0 * 1024);
 }
 
 TEST_F(FusionTest, ViewDirectionsPointTowardsTheCamera) {
