@@ -6,7 +6,8 @@ and the shipped configs (camera at 30 Hz, full resolution, the shipped planner),
 the planner runs episodes back to back (`episodes: 0`: after each episode's mesh it starts the
 next one with an episode START). lcm-logger records every channel but the frames. Measured:
 - RSS of each service (VmRSS, sampled every second): at the first episode's end and at the
-  last one's, and the growth between them;
+  last one's, and the growth between them; and 2 s into the second episode and into the last
+  (each service has dropped the previous episode's state by then): what a session keeps;
 - frame loss: frames the tracker never received (gaps in the camera's numbering, which also
   holds the slots the camera itself missed) over all frames of the session;
 - latency percentiles from the camera's capture (every message copies its input's utime) to
@@ -151,6 +152,16 @@ def main():
             rss[n] = {"first_end_mb": round(a / 1024.0, 1) if a else None,
                       "last_end_mb": round(b / 1024.0, 1) if b else None,
                       "growth_pct": round(100.0 * (b - a) / a, 2) if a and b else None}
+    if len(mesh_times) >= 3:
+        # Between episodes: 2 s into the second episode and into the last one that began
+        # after a mesh (the previous episode's state dropped, a few keyframes in): what the
+        # session keeps from episode to episode, apart from what one episode needs.
+        first, last = rss_after(mesh_times[0] + 2.0), rss_after(mesh_times[-2] + 2.0)
+        for n in SERVICES:
+            a, b = first.get(n), last.get(n)
+            rss[n].update({"second_start_mb": round(a / 1024.0, 1) if a else None,
+                           "last_start_mb": round(b / 1024.0, 1) if b else None,
+                           "start_growth_pct": round(100.0 * (b - a) / a, 2) if a and b else None})
     summary = subprocess.run([os.path.join(args.bin, "aurora-log-summary"), log], capture_output=True,
                              text=True, timeout=300).stdout
     reader.summary = summary
@@ -179,8 +190,10 @@ def main():
               len(mesh_times), plans, result["fallback_plans"], published, received, missing,
               result["frame_loss_pct"] or 0, published - received, result["camera_slots_missed"]))
     for n, r in rss.items():
-        print("RSS %-8s first episode's end %7s MB, last %7s MB, growth %s %%" % (
-            n, r["first_end_mb"], r["last_end_mb"], r["growth_pct"]))
+        print("RSS %-8s first episode's end %7s MB, last %7s MB, growth %s %%; "
+              "2 s into the 2nd episode %s MB, into the last %s MB, growth %s %%" % (
+                  n, r["first_end_mb"], r["last_end_mb"], r["growth_pct"], r.get("second_start_mb"),
+                  r.get("last_start_mb"), r.get("start_growth_pct")))
     for name, l in latency.items():
         print("latency camera -> %-8s n %6d  p50 %s  p95 %s  p99 %s ms" % (
             name, l["n"], l["p50_ms"], l["p95_ms"], l["p99_ms"]))

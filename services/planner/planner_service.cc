@@ -13,6 +13,7 @@
 #include "aurora/cloud_request_t.hpp"
 #include "aurora/hand_command_t.hpp"
 #include "aurora/plan_record_t.hpp"
+#include "common/bus/allocator_tuning.h"
 #include "common/bus/channels.h"
 #include "common/clock/clock.h"
 #include "common/config/config_loader.h"
@@ -242,6 +243,7 @@ void PlannerService::OnEpisode(const aurora::episode_control_t& control) {
 
 void PlannerService::StartEpisode(int64_t utime, double budget_s, bool fresh) {
   episode_.Start(utime, budget_s, clock::MonotonicSeconds(), fresh);
+  bus::ReturnFreeMemory();  // the last episode's cloud and GP are gone
   ++episodes_;
   SaveCheckpoint();
   MaybePlan();

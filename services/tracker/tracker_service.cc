@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "common/bus/allocator_tuning.h"
 #include "common/bus/channels.h"
 #include "common/clock/clock.h"
 #include "common/config/config_loader.h"
@@ -154,6 +155,9 @@ void TrackerService::ResetEpisode() {
   pose_source_->Reset();
   if (segmentation_) segmentation_->Reset();
   SaveCheckpoint(-1);
+  // The last episode's pool and frames are gone: RSS follows this episode, not the session's
+  // largest (a backlog of frames under load raised the heap's high water for good).
+  bus::ReturnFreeMemory();
 }
 
 std::string TrackerService::KeyframePath(int32_t id) const {
