@@ -5,9 +5,11 @@ One real-time session of MINUTES (default 10) with every service a process over 
 and the shipped configs (camera at 30 Hz, full resolution, the shipped planner), except that
 the planner runs episodes back to back (`episodes: 0`: after each episode's mesh it starts the
 next one with an episode START). lcm-logger records every channel but the frames. Measured:
-- RSS of each service (VmRSS, sampled every second): at the first episode's end and at the
-  last one's, and the growth between them; and 2 s into the second episode and into the last
-  (each service has dropped the previous episode's state by then): what a session keeps;
+- RSS of each service (VmRSS, sampled every second), per episode (from the previous mesh to its
+  own): the peak of the first episode against the last one's (growth_pct) and against the
+  session's highest; the trough of the second episode against the last one's (each service
+  has just dropped the previous episode's state there): what a session keeps; the same for
+  RssAnon (the heap alone, without the libraries' file pages);
 - frame loss: frames the tracker never received (gaps in the camera's numbering, which also
   holds the slots the camera itself missed) over all frames of the session;
 - latency percentiles from the camera's capture (every message copies its input's utime) to
@@ -38,11 +40,13 @@ LATENCY_CHANNELS = (("pose", "AURORA_OBJECT_POSE"), ("keyframe", "AURORA_KEYFRAM
                     ("cloud", "AURORA_FUSED_CLOUD"), ("plan", "AURORA_PLAN"))
 
 
-def rss_kb(pid):
+def rss_kb(pid, field="VmRSS:"):
+    """VmRSS (all resident pages), or RssAnon: the heap and stacks alone, without the
+    libraries' file pages that the kernel may drop and page in again at will."""
     try:
         with open("/proc/%d/status" % pid) as f:
             for line in f:
-                if line.startswith("VmRSS:"):
+                if line.startswith(field):
                     return int(line.split()[1])
     except OSError:
         pass
@@ -89,6 +93,7 @@ def main():
              "--lcm-url", URL], stdout=out, stderr=subprocess.STDOUT, env=env)
     t0 = time.time()
     samples = []  # (wall time, {service: rss kB})
+    anon_samples = []  # (wall time, {service: RssAnon kB})
     died = {}
     end = t0 + 60.0 * args.minutes
     next_print = t0 + 60
@@ -96,6 +101,7 @@ def main():
         time.sleep(1.0)
         now = time.time()
         samples.append((now, {n: rss_kb(p.pid) for n, p in procs.items()}))
+        anon_samples.append((now, {n: rss_kb(p.pid, "RssAnon:") for n, p in procs.items()}))
         for n, p in procs.items():
             if p.poll() is not None and n not in died:
                 died[n] = (now - t0, p.returncode)
@@ -138,30 +144,39 @@ def main():
         latency[name] = {"n": len(lat), "p50_ms": percentile(lat, 50), "p95_ms": percentile(lat, 95),
                          "p99_ms": percentile(lat, 99), "max_ms": round(max(lat), 1) if lat else None}
 
-    def rss_after(t):
-        for ts, r in samples:
-            if ts >= t:
-                return r
-        return samples[-1][1] if samples else {}
+    # Each episode's window of 1 s samples: from the previous mesh to its own (the first from
+    # the start). Its peak is what the episode needed; its trough, right after the services
+    # dropped the previous episode's state, is what the session kept. A sample at one instant
+    # (e.g. just after a mesh) would race with the services' start of the next episode.
+    def window(k, n, series):
+        lo = mesh_times[k - 1] if k > 0 else t0
+        values = [r.get(n) for ts, r in series if lo < ts <= mesh_times[k] and r.get(n)]
+        return (max(values), min(values)) if values else (None, None)
 
-    rss = {}
-    if mesh_times:
-        first, last = rss_after(mesh_times[0]), rss_after(mesh_times[-1])
+    def growth(a, b):
+        return round(100.0 * (b - a) / a, 2) if a and b else None
+
+    def mb(v):
+        return round(v / 1024.0, 1) if v else None
+
+    def rss_figures(series):
+        figures = {}
         for n in SERVICES:
-            a, b = first.get(n), last.get(n)
-            rss[n] = {"first_end_mb": round(a / 1024.0, 1) if a else None,
-                      "last_end_mb": round(b / 1024.0, 1) if b else None,
-                      "growth_pct": round(100.0 * (b - a) / a, 2) if a and b else None}
-    if len(mesh_times) >= 3:
-        # Between episodes: 2 s into the second episode and into the last one that began
-        # after a mesh (the previous episode's state dropped, a few keyframes in): what the
-        # session keeps from episode to episode, apart from what one episode needs.
-        first, last = rss_after(mesh_times[0] + 2.0), rss_after(mesh_times[-2] + 2.0)
-        for n in SERVICES:
-            a, b = first.get(n), last.get(n)
-            rss[n].update({"second_start_mb": round(a / 1024.0, 1) if a else None,
-                           "last_start_mb": round(b / 1024.0, 1) if b else None,
-                           "start_growth_pct": round(100.0 * (b - a) / a, 2) if a and b else None})
+            (p1, _), (pl, tl) = window(0, n, series), window(len(mesh_times) - 1, n, series)
+            peaks = [window(k, n, series)[0] for k in range(len(mesh_times))]
+            peaks = [p for p in peaks if p]
+            figures[n] = {"first_peak_mb": mb(p1), "last_peak_mb": mb(pl),
+                          "growth_pct": growth(p1, pl),
+                          "session_peak_mb": mb(max(peaks)) if peaks else None,
+                          "session_peak_growth_pct": growth(p1, max(peaks)) if peaks else None}
+            if len(mesh_times) >= 3:
+                t2 = window(1, n, series)[1]
+                figures[n].update({"second_trough_mb": mb(t2), "last_trough_mb": mb(tl),
+                                   "trough_growth_pct": growth(t2, tl)})
+        return figures
+
+    rss = rss_figures(samples) if mesh_times else {}
+    rss_anon = rss_figures(anon_samples) if mesh_times else {}
     summary = subprocess.run([os.path.join(args.bin, "aurora-log-summary"), log], capture_output=True,
                              text=True, timeout=300).stdout
     reader.summary = summary
@@ -182,18 +197,20 @@ def main():
         "camera_slots_missed": max(0, missing - (published - received)),
         "rss_mb_each_minute": {n: [round((r.get(n) or 0) / 1024.0, 1) for ts, r in samples[59::60]]
                                for n in SERVICES},
-        "rss": rss, "latency_ms": latency, "services_died": died,
+        "rss": rss, "rss_anon": rss_anon, "latency_ms": latency, "services_died": died,
         "load_avg_1_5_15": [round(x, 1) for x in load], "cpus": os.cpu_count(),
     }
     print("episodes %d (meshes), plans %d, fallback plans %s; frames %d published, %d received, "
           "%d missing (%.3f %%: %d published and not received, %d slots the camera missed)" % (
               len(mesh_times), plans, result["fallback_plans"], published, received, missing,
               result["frame_loss_pct"] or 0, published - received, result["camera_slots_missed"]))
-    for n, r in rss.items():
-        print("RSS %-8s first episode's end %7s MB, last %7s MB, growth %s %%; "
-              "2 s into the 2nd episode %s MB, into the last %s MB, growth %s %%" % (
-                  n, r["first_end_mb"], r["last_end_mb"], r["growth_pct"], r.get("second_start_mb"),
-                  r.get("last_start_mb"), r.get("start_growth_pct")))
+    for label, figures in (("RSS", rss), ("RssAnon", rss_anon)):
+        for n, r in figures.items():
+            print("%-7s %-8s peak of the first episode %6s MB, of the last %6s MB (%s %%), of the "
+                  "session %6s MB (%s %%); trough of the 2nd episode %s MB, of the last %s MB (%s %%)"
+                  % (label, n, r["first_peak_mb"], r["last_peak_mb"], r["growth_pct"],
+                     r["session_peak_mb"], r["session_peak_growth_pct"], r.get("second_trough_mb"),
+                     r.get("last_trough_mb"), r.get("trough_growth_pct")))
     for name, l in latency.items():
         print("latency camera -> %-8s n %6d  p50 %s  p95 %s  p99 %s ms" % (
             name, l["n"], l["p50_ms"], l["p95_ms"], l["p99_ms"]))
