@@ -110,7 +110,12 @@ int main(int argc, char** argv) {
       } else if (e->channel == "AURORA_KEYFRAME") {
         aurora::keyframe_t msg;
         if (msg.decode(e->data, 0, e->datalen) < 0) continue;
-        fusion.Integrate(aurora::fusion::FromLcm(msg));
+        try {
+          fusion.Integrate(aurora::fusion::FromLcm(msg));
+        } catch (const aurora::image::ImageError& e) {
+          std::fprintf(stderr, "keyframe refused, as the service refuses it: %s\n", e.what());
+          continue;
+        }
         const aurora::point_cloud_t cloud =
             aurora::fusion::ToLcm(fusion.Cloud(), msg.utime, 0, fusion.keyframes(), 0, 0);
         wire.resize(static_cast<size_t>(cloud.getEncodedSize()));
