@@ -18,6 +18,7 @@
 #include "bench/bench_json.h"
 #include "common/bus/allocator_tuning.h"
 #include "common/config/config_loader.h"
+#include "common/image/image.h"
 #include "services/fusion/core/fusion.h"
 #include "services/fusion/core/mesh_extraction.h"
 #include "services/fusion/fusion_service.h"
@@ -112,8 +113,8 @@ int main(int argc, char** argv) {
         if (msg.decode(e->data, 0, e->datalen) < 0) continue;
         try {
           fusion.Integrate(aurora::fusion::FromLcm(msg));
-        } catch (const aurora::image::ImageError& e) {
-          std::fprintf(stderr, "keyframe refused, as the service refuses it: %s\n", e.what());
+        } catch (const aurora::image::ImageError& error) {
+          std::fprintf(stderr, "keyframe refused, as the service refuses it: %s\n", error.what());
           continue;
         }
         const aurora::point_cloud_t cloud =
