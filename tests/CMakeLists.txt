@@ -122,7 +122,9 @@ aurora_netns_py_test(networked.sim_session_respawn_and_stop procman/sim_session_
 
 # The launcher's sheriff and deputy roles over LCM (procman's channels and types): orders out,
 # reports back, respawn on the deputy, an absent deputy named, a deputy without its sheriff
-# keeps its commands running, a duplicate deputy refused. (~25 s)
+# keeps its commands running, a duplicate deputy refused, a command's output (lines, bytes that
+# are not UTF-8, a 270 KB burst) in the sheriff's run folder exactly, in bounded PM_OUTPUT
+# messages. (~32 s)
 aurora_netns_py_test(procman.sheriff_and_deputies procman/deputies_test.py "procman;networked" 120)
 
 # Networked: the same seeded episode in-process and multi-process (procman file, lcm-logger),
@@ -159,8 +161,9 @@ aurora_netns_py_test(multihost.two_namespaces_episode_and_ttl integration/multih
 # from nothing (keyframe ids from 0, a new cloud, its own first plan and mesh).
 aurora_netns_py_test(networked.episodes_back_to_back integration/episodes_test.py "networked" 180)
 
-# The launcher package's parser and exec-word expansion, tested on the modules directly.
-foreach(t pmd exec_words)
+# The launcher package's parser, exec-word expansion and the deputy's bounded reader of its
+# commands' logs (output_tail), tested on the modules directly.
+foreach(t pmd exec_words output_tail)
   add_test(NAME procman.${t}
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/procman/${t}_test.py
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})

@@ -5,13 +5,15 @@ procman's semantics kept here: orders carry the whole wish for one deputy (comma
 them are stopped and removed); a new desired_runid starts or restarts a command, force_quit
 stops it; orders older than 60 s are ignored; a deputy that hears no more orders keeps carrying
 out the last ones (its commands keep running) -- this one also says so, once, after
---sheriff-timeout seconds; exec strings are expanded here, in this deputy's environment.
+--sheriff-timeout seconds; exec strings are expanded here, in this deputy's environment; what
+the commands print goes out on PM_OUTPUT (read back from their logs at up to 10 Hz, bounded per
+message: output_tail.py), as procman's deputy sends its commands' console output.
 Processes, respawn back-off, stops and logs are the single-host session's (session.py)."""
 
 import os
 import time
 
-from . import bus
+from . import bus, output_tail
 from .command_run import FAILED, IDLE, RESPAWN_WAIT, RUNNING, STOPPED, STOPPING, CommandRun
 from .exec_words import expand_command
 from .model import CommandSpec, Config
@@ -22,6 +24,8 @@ from .session import Session
 DISCOVERY_S = 0.5            # procman's deputy: 0.5 s of PM_DISCOVER before taking orders
 DISCOVERY_PERIOD_S = 0.2
 INFO_PERIOD_S = 1.0
+OUTPUT_PERIOD_S = 0.1         # the commands' new output on PM_OUTPUT at most at 10 Hz
+OUTPUT_DRAIN_S = 1.0          # at the deputy's end: what is left, for at most this long
 MAX_ORDERS_AGE_US = 60_000_000
 
 
@@ -56,7 +60,8 @@ class DeputySession(Session):
         self.types = bus.load_types()
         self.bus = None
         self.counters = {"orders": 0, "orders_for_others": 0, "stale_orders": 0,
-                         "info_sent": 0}
+                         "info_sent": 0, "output_messages": 0, "output_bytes": 0,
+                         "output_max_text_bytes": 0, "output_skipped_bytes": 0}
         self.sheriff_id = None
         self.last_orders_at = None     # monotonic time of the last orders for us
         self.sheriff_lost = False
@@ -65,6 +70,9 @@ class DeputySession(Session):
         self.next_info_at = 0.0
         self.in_discovery = True
         self.conflict = None
+        self.tails = {}                # log path -> LogTail (kept when a command is removed)
+        self.tail_start = 0            # rotates: the first tail served in the next message
+        self.next_output_at = 0.0
 
     # -- entry point
     def run(self):
@@ -86,6 +94,7 @@ class DeputySession(Session):
             self.wait(lambda: False)
         finally:
             self.stop_session()
+            self.drain_output()
             self.publish_info()
             self.stopped_utc = utc_text()
             self.write_manifest()
@@ -116,6 +125,8 @@ class DeputySession(Session):
         super().poll()
         self.remove_dropped_commands()
         now = time.monotonic()
+        if now >= self.next_output_at or (self.next_info_at == 0.0 and not self.in_discovery):
+            self.publish_output()   # before a report of a change: a command's last words first
         if now >= self.next_info_at and not self.in_discovery:
             self.publish_info()
         self.check_sheriff(now)
@@ -143,6 +154,53 @@ class DeputySession(Session):
         msg.utime, msg.deputy_id = bus.now_utime(), self.deputy_id
         msg.num_commands, msg.command_ids, msg.text = 1, [""], [text + "\n"]
         self.bus.publish(bus.OUTPUT, msg.encode())
+
+    # -- the commands' console output: what their logs gained, on PM_OUTPUT
+    def publish_output(self, final=False):
+        """One output_t with every command's new text (bounded, see output_tail); False when
+        there was none."""
+        self.next_output_at = time.monotonic() + OUTPUT_PERIOD_S
+        if self.bus is None or self.bus.lcm is None:
+            return False
+        for key, run in self.runs.items():
+            if run.log_path not in self.tails:
+                self.tails[run.log_path] = output_tail.LogTail(key, run.log_path)
+        tails = list(self.tails.values())
+        if not tails:
+            return False
+        self.tail_start = (self.tail_start + 1) % len(tails)
+        skipped = sum(t.skipped_bytes for t in tails)
+        pieces = output_tail.batch(tails, self.tail_start, final=final)
+        self.counters["output_skipped_bytes"] = sum(t.skipped_bytes for t in tails)
+        if self.counters["output_skipped_bytes"] > skipped:
+            self.write_manifest()
+        for tail in tails:
+            if tail.error and tail.error != tail.error_said:
+                tail.error_said = tail.error
+                self.say(f'cannot read the output of cmd "{tail.command_id}": {tail.error}')
+        if not pieces:
+            return False
+        msg = self.types.output_t()
+        msg.utime, msg.deputy_id = bus.now_utime(), self.deputy_id
+        msg.command_ids = [command_id for command_id, _ in pieces]
+        msg.text = [text for _, text in pieces]
+        msg.num_commands = len(pieces)
+        self.bus.publish(bus.OUTPUT, msg.encode())
+        sizes = [len(text.encode("utf-8")) for text in msg.text]
+        self.counters["output_messages"] += 1
+        self.counters["output_bytes"] += sum(sizes)
+        self.counters["output_max_text_bytes"] = max(self.counters["output_max_text_bytes"],
+                                                     *sizes)
+        return True
+
+    def drain_output(self):
+        """The deputy's end: what its commands printed last, at the usual pace, bounded."""
+        end = time.monotonic() + OUTPUT_DRAIN_S
+        while any(t.behind() for t in self.tails.values()) and time.monotonic() < end:
+            if time.monotonic() >= self.next_output_at:
+                self.publish_output()
+            time.sleep(0.01)
+        self.publish_output(final=True)
 
     # -- messages in
     def on_discovery(self, data):

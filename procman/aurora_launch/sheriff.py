@@ -7,9 +7,14 @@ deputy once it has reported, each command's state from the deputies' PM_INFO rep
 Bounded waits: a deputy that has commands to start and has not reported for --deputy-timeout
 seconds is named (a problem: exit status 1); its commands waiting to start are given up (failed),
 stops it does not confirm are recorded as unconfirmed, so no script wait and no stop waits on it
-for ever.  A deputy that never reported at all ends the session."""
+for ever.  A deputy that never reported at all ends the session.
+
+The deputies' PM_OUTPUT (what their commands printed, and their own notes) is written into
+this run folder, deputies/<deputy>/<command log name> and deputies/<deputy>/deputy-notes.txt,
+from this sheriff's start on: output printed before it started is only in the deputy's log."""
 
 import os
+import re
 import socket
 import time
 
@@ -20,6 +25,17 @@ from .run_folder import utc_text
 from .session import Session
 
 ORDERS_PERIOD_S = 1.0
+OUTPUT_FOLDER = "deputies"
+NOTES_NAME = "deputy-notes.txt"   # not *.log: no command's log name can be it
+OUTPUT_QUIET_S = 0.3              # at the stop: the deputies' last output, until this quiet
+OUTPUT_DRAIN_S = 2.0              # ... but no longer than this
+UNSAFE_NAME_RE = re.compile(r"[^A-Za-z0-9._-]")
+
+
+def folder_name(deputy_id):
+    """A deputy's name as one path component (procman allows any string)."""
+    name = UNSAFE_NAME_RE.sub("_", deputy_id) or "_"
+    return "_" + name if name in (".", "..") else name
 
 
 def returncode_of(status):
@@ -43,6 +59,8 @@ class RemoteDeputy:
         self.first_needed_at = None   # monotonic time a command of it was first ordered to start
         self.missing = False
         self.next_orders_at = 0.0
+        self.folder = os.path.join(OUTPUT_FOLDER, folder_name(deputy_id))
+        self.notes = {"file": os.path.join(self.folder, NOTES_NAME), "bytes": 0, "messages": 0}
 
 
 class SheriffSession(Session):
@@ -59,9 +77,17 @@ class SheriffSession(Session):
             run.force_quit = False
             run.remote_pid = 0
             run.reported_runid = 0
-            self.deputies.setdefault(run.spec.deputy, RemoteDeputy(run.spec.deputy))
+            deputy = self.deputies.setdefault(run.spec.deputy, RemoteDeputy(run.spec.deputy))
+            run.output = {"deputy": run.spec.deputy, "bytes": 0, "messages": 0,
+                          "file": os.path.join(deputy.folder, run.spec.log_name)}
+        # (deputy, command_id as in the orders) -> run: where a PM_OUTPUT text goes
+        self.by_command_id = {(r.spec.deputy, r.spec.name): r for r in self.runs.values()}
         self.deputy_events = []
-        self.counters = {"orders_sent": 0, "info_received": 0, "info_for_unknown": 0}
+        self.counters = {"orders_sent": 0, "info_received": 0, "info_for_unknown": 0,
+                         "output_received": 0, "output_for_unknown": 0,
+                         "output_for_unknown_command": 0}
+        self.last_output_at = 0.0
+        self.write_errors = set()
 
     def runs_of(self, deputy_id):
         return [r for r in self.runs.values() if r.spec.deputy == deputy_id]
@@ -70,6 +96,7 @@ class SheriffSession(Session):
     def run(self):
         self.bus = bus.Bus(self.url)
         self.bus.subscribe(bus.INFO, self.on_info)
+        self.bus.subscribe(bus.OUTPUT, self.on_output)
         msg = self.types.discovery_t()
         msg.utime, msg.transmitter_id, msg.nonce = bus.now_utime(), self.sheriff_id, os.getpid()
         self.bus.publish(bus.DISCOVER, msg.encode())
@@ -90,6 +117,11 @@ class SheriffSession(Session):
             if run.state in (STARTING, RESPAWN_WAIT):
                 self.begin_stop(run, "session")
         super().stop_session()
+        if not self.escalated and any(d.heard_at is not None for d in self.deputies.values()):
+            # The deputies send a command's last output before the report of its stop; what
+            # is still on its way (a long output is sent at 10 Hz) gets a short, bounded wait.
+            self.wait(lambda: time.monotonic() - self.last_output_at >= OUTPUT_QUIET_S,
+                      timeout=OUTPUT_DRAIN_S, during_stop=True)
 
     # -- the loop
     def poll(self):
@@ -176,6 +208,47 @@ class SheriffSession(Session):
             self.deputy_events.append({"utc": utc_text(), "deputy": deputy.deputy_id,
                                        "event": "reporting again"})
             self.info(f'deputy "{deputy.deputy_id}" reports again')
+
+    def on_output(self, data):
+        """procman's PM_OUTPUT: each command's text appended to its copy, the deputy's own
+        notes (command_id "") to its notes file and to stdout."""
+        msg = bus.decode(self.types.output_t, data, self.counters)
+        if msg is None:
+            return
+        deputy = self.deputies.get(msg.deputy_id)
+        if deputy is None:
+            self.counters["output_for_unknown"] += 1
+            return
+        self.counters["output_received"] += 1
+        self.last_output_at = time.monotonic()
+        for command_id, text in zip(msg.command_ids, msg.text):
+            if command_id == "":
+                record = deputy.notes
+                for line in text.splitlines():
+                    self.info(f'deputy "{deputy.deputy_id}" says: {line}')
+            else:
+                run = self.by_command_id.get((deputy.deputy_id, command_id))
+                if run is None:
+                    self.counters["output_for_unknown_command"] += 1
+                    continue
+                record = run.output
+            self.append_output(record, text)
+
+    def append_output(self, record, text):
+        path = os.path.join(self.run_dir, record["file"])
+        data = text.encode("utf-8")
+        try:
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            with open(path, "ab") as stream:
+                stream.write(data)
+        except OSError as error:
+            if path not in self.write_errors:   # once per file; the session goes on
+                self.write_errors.add(path)
+                self.problem(f"cannot write the deputies' output to {path}: "
+                             f"{error.strerror or error}")
+            return
+        record["bytes"] += len(data)
+        record["messages"] += 1
 
     def first_report(self, deputy):
         """Run ids go on from what the deputy already ran (an earlier sheriff's session)."""
@@ -326,5 +399,11 @@ class SheriffSession(Session):
         self.meta.update({
             "role": "sheriff", "sheriff_id": self.sheriff_id, "lcm_url": self.url,
             "deputy_events": self.deputy_events, "counters": self.counters,
-            "deputy_reports": {d.deputy_id: d.reports for d in self.deputies.values()}})
+            "deputy_reports": {d.deputy_id: d.reports for d in self.deputies.values()},
+            "remote_output": {
+                "what": "PM_OUTPUT as received from this sheriff's start on (output printed "
+                        "before it is only in the deputy's own log); files relative to this "
+                        "run folder",
+                "commands": {r.name: r.output for r in self.runs.values()},
+                "deputy_notes": {d.deputy_id: d.notes for d in self.deputies.values()}}})
         super().write_manifest()

@@ -5,7 +5,9 @@ fingerprints are procman's), each command run by the deputy its .pmd names with 
 expanded in that deputy's environment, a respawn on the deputy seen by the sheriff, a deputy
 that never reports named within the timeout, a deputy whose sheriff is gone keeps its commands
 running and says so (then a new sheriff takes them over without a restart), a second deputy of
-the same name refused. Args: [BIN_DIR] (unused). Run through tests/integration/run_in_netns.sh."""
+the same name refused; what a command prints on its deputy reaches the sheriff's run folder on
+PM_OUTPUT, every line in order, in messages of bounded size. Args: [BIN_DIR] (unused). Run
+through tests/integration/run_in_netns.sh."""
 import json
 import os
 import shutil
@@ -67,6 +69,32 @@ script "ghost" {
 """
 
 
+# A command that prints known lines, bytes that are not UTF-8, a character split over two
+# writes and a burst larger than one PM_OUTPUT message may carry, then waits to be stopped.
+TALKER = r"""
+import sys, time
+out = sys.stdout.buffer
+for i in range(50):
+    out.write(b"line %03d of the talker\n" % i)
+out.flush()
+sys.stderr.write("a line on stderr\n")
+sys.stderr.flush()
+out.write(b"bad bytes \xff\xfe here\n")
+out.write(b"snow \xe2\x98")
+out.flush()
+time.sleep(0.4)
+out.write(b"\x83 man\n")
+out.write(b"".join(b"burst %05d %s\n" % (i, b"x" * 80) for i in range(3000)))
+out.write(b"done\n")
+out.flush()
+time.sleep(120)
+"""
+TALKER_LINES = ([f"line {i:03d} of the talker" for i in range(50)]
+                + ["a line on stderr", "bad bytes \ufffd\ufffd here", "snow \u2603 man"]
+                + [f"burst {i:05d} {'x' * 80}" for i in range(3000)] + ["done"])
+PER_COMMAND_BOUND, PER_MESSAGE_BOUND = 32 * 1024, 128 * 1024
+
+
 def pid_alive(pid):
     try:
         with open(f"/proc/{pid}/stat", "rb") as f:
@@ -117,6 +145,10 @@ class DeputiesTest(unittest.TestCase):
         with open(os.path.join(self.tmp, name, "manifest.json")) as f:
             return json.load(f)
 
+    def sheriff_copy(self, run_dir, deputy, log):
+        path = os.path.join(self.tmp, run_dir, "deputies", deputy, log)
+        return self.text(path) if os.path.exists(path) else ""
+
     def text(self, *parts):
         with open(os.path.join(self.tmp, *parts)) as f:
             return f.read()
@@ -139,6 +171,9 @@ class DeputiesTest(unittest.TestCase):
                       self.text("alpha", "left.sleeper.log"))
         self.assertIn("side=B", self.text("beta", "right.echoer.log"))
         self.assertFalse(os.path.exists(os.path.join(self.tmp, "beta", "left.sleeper.log")))
+        # What each printed, copied to the sheriff's run folder over PM_OUTPUT.
+        self.assertIn("side=B", self.text("sheriff", "deputies", "beta", "right.echoer.log"))
+        self.assertIn("side=A", self.text("sheriff", "deputies", "alpha", "left.sleeper.log"))
         sheriff, a, b = self.manifest("sheriff"), self.manifest("alpha"), self.manifest("beta")
         self.assertEqual(sheriff["role"], "sheriff")
         # The pids the sheriff reports are the deputies' own.
@@ -163,6 +198,62 @@ class DeputiesTest(unittest.TestCase):
         self.assertEqual(a["commands"]["sleeper"]["state"], "stopped")
         self.assertGreater(a["counters"]["orders"], 3)   # 1 Hz and on every change
         self.assertGreater(sheriff["counters"]["info_received"], 6)
+
+    def test_what_a_command_prints_reaches_the_sheriff_in_order_and_bounded(self):
+        talker = os.path.join(self.tmp, "talker.py")
+        with open(talker, "w") as f:
+            f.write(TALKER)
+        pmd = os.path.join(self.tmp, "talk.pmd")
+        with open(pmd, "w") as f:
+            f.write('group "chat" {\n    cmd "talker" {\n'
+                    f'        exec = "{sys.executable} {talker}";\n'
+                    '        deputy = "alpha";\n        stop_signal = 15;\n'
+                    '        stop_time_allowed = 2;\n    }\n}\n'
+                    'script "talk" {\n    start cmd "talker" wait "running";\n}\n')
+        alpha = self.deputy("alpha", "A")
+        time.sleep(1.0)
+        # A listener of our own beside the sheriff: every PM_OUTPUT message, as sent.
+        listener, seen = bus.Bus(URL), []
+        types = bus.load_types()
+        listener.subscribe(bus.OUTPUT, lambda data: seen.append(types.output_t.decode(data)))
+        sheriff = subprocess.Popen([LAUNCH, pmd, "--sheriff", "--script", "talk", "--lcm-url",
+                                    URL, "--run-dir", os.path.join(self.tmp, "talk"),
+                                    "--duration", "5"],
+                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        deadline = time.monotonic() + 40
+        while sheriff.poll() is None and time.monotonic() < deadline:
+            listener.handle_pending()
+            time.sleep(0.005)
+        listener.handle_pending()
+        listener.close()
+        out = sheriff.communicate(timeout=30)[0]
+        self.assertEqual(sheriff.returncode, 0, out)
+        self.assertEqual(self.stop(alpha), 0, self.text("alpha.out"))
+        with open(os.path.join(self.tmp, "alpha", "chat.talker.log"), "rb") as f:
+            on_deputy = f.read()
+        copy = self.text("talk", "deputies", "alpha", "chat.talker.log")
+        # The sheriff's copy is the deputy's log (its start and exit lines included), with
+        # the bytes that are not UTF-8 replaced; the talker's own lines all there, in order.
+        self.assertEqual(copy, on_deputy.decode("utf-8", "replace"))
+        self.assertEqual([line for line in copy.splitlines() if not line.startswith("# [")],
+                         TALKER_LINES)
+        self.assertRegex(copy.splitlines()[-1], r"^# \[.*\] exit signal 15 ")
+        # No message over the bound, the burst over several messages.
+        talks = [(m, m.text[m.command_ids.index("talker")]) for m in seen
+                 if m.deputy_id == "alpha" and "talker" in m.command_ids]
+        sizes = [len(text.encode("utf-8")) for _, text in talks]
+        self.assertLessEqual(max(sizes), PER_COMMAND_BOUND)
+        self.assertTrue(all(sum(len(t.encode("utf-8")) for t in m.text) <= PER_MESSAGE_BOUND
+                            for m, _ in talks))
+        self.assertGreaterEqual(len(talks), -(-len(copy.encode("utf-8")) // PER_COMMAND_BOUND))
+        self.assertEqual("".join(text for _, text in talks), copy)
+        manifest = self.manifest("talk")["remote_output"]
+        self.assertEqual(manifest["commands"]["chat/talker"],
+                         {"deputy": "alpha", "file": "deputies/alpha/chat.talker.log",
+                          "bytes": len(copy.encode("utf-8")), "messages": len(talks)})
+        counters = self.manifest("alpha")["counters"]
+        self.assertLessEqual(counters["output_max_text_bytes"], PER_COMMAND_BOUND)
+        self.assertEqual(counters["output_skipped_bytes"], 0)
 
     def test_a_deputy_that_never_reports_is_named(self):
         alpha = self.deputy("alpha", "A")   # no beta
@@ -202,6 +293,10 @@ class DeputiesTest(unittest.TestCase):
         r = self.sheriff("go", "second", "--duration", "2")
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         self.assertIn("taken over", r.stdout)
+        # The new sheriff hears the deputy's note, and only what was printed after its start.
+        self.assertIn('orders from sheriff "', self.text("second", "deputies", "alpha",
+                                                         "deputy-notes.txt"))
+        self.assertNotIn("side=A", self.sheriff_copy("second", "alpha", "left.sleeper.log"))
         self.assertEqual(self.manifest("second")["commands"]["left/sleeper"]["pids"], [pid])
         self.assertEqual(self.stop(alpha), 0)
         self.assertEqual(self.stop(beta), 0)
