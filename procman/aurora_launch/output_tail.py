@@ -3,8 +3,9 @@ sends its commands' console output there; ours reads the log files the output al
 
 Bounded: each read takes at most ``limit`` bytes of UTF-8 text for one command, the rest waits
 for the next read, so a command printing megabytes can neither flood the bus nor hold up the
-deputy's loop.  A command more than MAX_BACKLOG_BYTES behind is skipped to the end of its log
-and the text says so (the log on the deputy keeps everything).  Bytes that are not UTF-8 become
+deputy's loop.  A command more than MAX_BACKLOG_BYTES behind is skipped to the last
+KEEP_BYTES of its log (from a line's start) and the text says so: its latest lines, often the
+ones that matter, still come; the log on the deputy keeps everything.  Bytes that are not UTF-8 become
 U+FFFD (so do NUL bytes: C readers of an LCM string stop at the first NUL); a character split
 over two reads is decoded once both halves are in."""
 
@@ -13,7 +14,8 @@ import os
 
 MAX_TEXT_BYTES = 32 * 1024            # one command's text in one output_t (UTF-8 bytes)
 MAX_MESSAGE_TEXT_BYTES = 128 * 1024   # all commands' text in one output_t
-MAX_BACKLOG_BYTES = 4 * 1024 * 1024   # further behind (~13 s at 10 Hz): skip to the end
+MAX_BACKLOG_BYTES = 4 * 1024 * 1024   # further behind (~13 s at 10 Hz): skip ...
+KEEP_BYTES = 64 * 1024                # ... to this much before the end
 
 
 def utf8_prefix(data, limit):
@@ -29,10 +31,11 @@ def utf8_prefix(data, limit):
 class LogTail:
     """The part of one command's log file not yet sent."""
 
-    def __init__(self, command_id, path, max_backlog=MAX_BACKLOG_BYTES):
+    def __init__(self, command_id, path, max_backlog=MAX_BACKLOG_BYTES, keep=KEEP_BYTES):
         self.command_id = command_id
         self.path = path
         self.max_backlog = max_backlog
+        self.keep = min(keep, max_backlog)
         self.offset = 0                 # bytes of the file read so far
         self.decoder = codecs.getincrementaldecoder("utf-8")(errors="replace")
         self.pending = b""              # decoded text (as UTF-8) not sent yet
@@ -70,14 +73,17 @@ class LogTail:
                     self.offset = 0
                     self.decoder.reset()
                 if size - self.offset > self.max_backlog:
-                    skipped = size - self.offset
+                    keep_from = size - self.keep
+                    stream.seek(keep_from)
+                    newline = stream.read(self.keep).find(b"\n")
+                    start = keep_from + newline + 1 if newline >= 0 else keep_from
+                    skipped = start - self.offset
                     self.skipped_bytes += skipped
-                    self.offset = size
+                    self.offset = start
                     self.decoder.reset()
                     self._note(f"{skipped} bytes of output skipped (more than "
                                f"{self.max_backlog} bytes behind); the log on the deputy has "
                                "them")
-                    return
                 stream.seek(self.offset)
                 raw = stream.read(want)
         except FileNotFoundError:

@@ -83,15 +83,18 @@ class OutputTailTest(unittest.TestCase):
         self.append(data)
         self.assertEqual("".join(self.drain(LogTail("cmd", self.path()), 10)), text)
 
-    def test_a_log_too_far_behind_is_skipped_and_says_so(self):
-        tail = LogTail("cmd", self.path(), max_backlog=1000)
+    def test_a_log_too_far_behind_is_skipped_to_its_latest_lines_and_says_so(self):
+        tail = LogTail("cmd", self.path(), max_backlog=1000, keep=100)
         self.append(b"kept\n")
         self.assertEqual(tail.take(), "kept\n")
-        self.append(b"y" * 5000)
-        note = tail.take()
-        self.assertIn("5000 bytes of output skipped", note)
-        self.assertNotIn("yy", note)
-        self.assertEqual(tail.skipped_bytes, 5000)
+        lines = [b"line %04d %s\n" % (i, b"y" * 20) for i in range(200)]   # 31 bytes each
+        self.append(b"".join(lines))
+        text = tail.take()
+        note, _, rest = text.partition("]\n")
+        # From the first line that starts within the last 100 bytes: the last 3 lines whole.
+        self.assertEqual(rest.encode(), b"".join(lines[-3:]))
+        self.assertIn(f"{31 * 197} bytes of output skipped", note)
+        self.assertEqual(tail.skipped_bytes, 31 * 197)
         self.append(b"after the skip\n")
         self.assertEqual(tail.take(), "after the skip\n")
 
