@@ -218,7 +218,7 @@ class DeputiesTest(unittest.TestCase):
         listener.subscribe(bus.OUTPUT, lambda data: seen.append(types.output_t.decode(data)))
         sheriff = subprocess.Popen([LAUNCH, pmd, "--sheriff", "--script", "talk", "--lcm-url",
                                     URL, "--run-dir", os.path.join(self.tmp, "talk"),
-                                    "--duration", "5"],
+                                    "--duration", "4"],
                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         deadline = time.monotonic() + 40
         while sheriff.poll() is None and time.monotonic() < deadline:
