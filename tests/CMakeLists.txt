@@ -124,7 +124,7 @@ aurora_netns_py_test(networked.sim_session_respawn_and_stop procman/sim_session_
 # reports back, respawn on the deputy, an absent deputy named, a deputy without its sheriff
 # keeps its commands running, a duplicate deputy refused, a command's output (lines, bytes that
 # are not UTF-8, a 270 KB burst) in the sheriff's run folder exactly, in bounded PM_OUTPUT
-# messages. (~32 s)
+# messages. (~25-32 s)
 aurora_netns_py_test(procman.sheriff_and_deputies procman/deputies_test.py "procman;networked" 120)
 
 # Networked: the same seeded episode in-process and multi-process (procman file, lcm-logger),
