@@ -15,6 +15,7 @@
 #include "common/bus/allocator_tuning.h"
 #include "common/config/config_loader.h"
 #include "common/mesh/object_library.h"
+#include "common/wire/cloud_wire.h"
 #include "eval/episode_runner.h"
 #include "eval/metrics.h"
 #include "services/planner/planner_service.h"
@@ -47,9 +48,9 @@ EpisodeResult RunEpisode(const std::string& config_dir, const std::string& objec
   r.triangles = rec.mesh.num_triangles;
   r.meshing_ms = rec.mesh.extraction_ms;
   r.closed = rec.mesh.watertight;
-  r.pcd =
-      aurora::eval::PointCloudFScores(aurora::eval::Points(rec.cloud), rec.truth.mesh, 10000, 1);
-  r.mesh = aurora::eval::MeshFScores(aurora::eval::Mesh(rec.mesh), rec.truth.mesh, 10000, 2);
+  r.pcd = aurora::eval::PointCloudFScores(aurora::wire::PointsFromLcm(rec.cloud), rec.truth.mesh,
+                                          10000, 1);
+  r.mesh = aurora::eval::MeshFScores(aurora::wire::FromLcm(rec.mesh), rec.truth.mesh, 10000, 2);
   return r;
 }
 

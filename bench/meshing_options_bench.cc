@@ -31,6 +31,7 @@
 #include "common/geometry/point_index.h"
 #include "common/image/png.h"
 #include "common/mesh/mesh_checks.h"
+#include "common/wire/cloud_wire.h"
 #include "eval/canvas.h"
 #include "eval/mesh_report.h"
 #include "eval/metrics.h"
@@ -174,7 +175,7 @@ Evidence RunAndKeep(const std::string& object, const std::string& planner, uint6
   Evidence e;
   e.X_OtrueO = eval::ScoreTracking(r.poses, r.truth.mesh, r.start_utime).X_OtrueO;
   e.truth = r.truth.mesh;
-  const std::vector<Eigen::Vector3f> points = eval::Points(r.cloud);
+  const std::vector<Eigen::Vector3f> points = aurora::wire::PointsFromLcm(r.cloud);
   e.cloud.resize(points.size());
   const bool view = r.cloud.num_view_dirs == r.cloud.num_points;
   for (size_t i = 0; i < points.size(); ++i) {

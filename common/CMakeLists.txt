@@ -23,7 +23,7 @@ aurora_core_library(aurora_image SOURCES image/png.cc image/jpeg.cc)
 target_link_libraries(aurora_image PRIVATE PNG::PNG ZLIB::ZLIB PkgConfig::TURBOJPEG)
 
 # The wire layer: pure conversions between core types and the lcm-gen types.
-add_library(aurora_wire STATIC wire/image_wire.cc wire/pose_wire.cc)
+add_library(aurora_wire STATIC wire/cloud_wire.cc wire/image_wire.cc wire/pose_wire.cc)
 target_include_directories(aurora_wire PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(aurora_wire PUBLIC aurora_lcmtypes aurora_image aurora_sim Eigen3::Eigen)
 aurora_warnings(aurora_wire)

@@ -14,6 +14,7 @@
 #include "aurora/service_status_t.hpp"
 #include "common/bus/bus.h"
 #include "common/bus/channels.h"
+#include "common/wire/cloud_wire.h"
 #include "common/wire/image_wire.h"
 #include "common/wire/pose_wire.h"
 #include "services/fusion/fusion_service.h"
@@ -63,20 +64,6 @@ void WalkLog(const std::string& path, Fn&& fn) {
 }
 
 }  // namespace
-
-std::vector<Eigen::Vector3f> Points(const aurora::point_cloud_t& cloud) {
-  std::vector<Eigen::Vector3f> out;
-  out.reserve(cloud.p_m.size());
-  for (const auto& p : cloud.p_m) out.emplace_back(p[0], p[1], p[2]);
-  return out;
-}
-
-mesh::TriangleMesh Mesh(const aurora::mesh_t& m) {
-  mesh::TriangleMesh out;
-  for (const auto& v : m.vertex_m) out.vertices.emplace_back(v[0], v[1], v[2]);
-  for (const auto& t : m.triangle) out.triangles.emplace_back(t[0], t[1], t[2]);
-  return out;
-}
 
 void EpisodeRecorder::Attach(bus::Bus* bus) {
   bus->Subscribe<aurora::hand_state_t>(
@@ -181,7 +168,7 @@ void EpisodeRecorder::OnCloud(const aurora::point_cloud_t& cloud) {
     return;
   newest_cloud_seq_ = cloud.seq;
   record_.cloud = cloud;
-  clouds_.emplace_back(cloud.utime, Points(cloud));
+  clouds_.emplace_back(cloud.utime, wire::PointsFromLcm(cloud));
 }
 
 void EpisodeRecorder::OnPlan(const aurora::plan_record_t& plan) {

@@ -121,7 +121,4 @@ void CheckLog(const std::string& path);
 // The episode recorded in a log. @throws LogError.
 EpisodeRecord RecordFromLog(const std::string& path);
 
-std::vector<Eigen::Vector3f> Points(const aurora::point_cloud_t& cloud);
-mesh::TriangleMesh Mesh(const aurora::mesh_t& mesh);
-
 }  // namespace aurora::eval

@@ -13,7 +13,7 @@ namespace aurora::eval {
 //
 // Example (tools/run.cc, after the episode):
 //
-//   eval::WriteMeshComparisonPng(out + "/mesh.png", eval::Mesh(r.mesh), r.truth.mesh);
+//   eval::WriteMeshComparisonPng(out + "/mesh.png", wire::FromLcm(r.mesh), r.truth.mesh);
 //
 // and in report.md: ![reconstructed (top) and ground truth (bottom)](mesh.png).
 //

@@ -8,6 +8,7 @@
 
 #include "common/geometry/point_index.h"
 #include "common/mesh/triangle_mesh.h"
+#include "common/wire/cloud_wire.h"
 #include "services/fusion/core/mesh_extraction.h"
 
 namespace aurora::eval {
@@ -29,11 +30,10 @@ std::vector<fusion::FusedPoint> AsFused(const std::vector<Eigen::Vector3f>& poin
 }
 
 std::vector<fusion::FusedPoint> AsFused(const aurora::point_cloud_t& cloud) {
-  std::vector<fusion::FusedPoint> out = AsFused(Points(cloud));
-  const bool view = cloud.num_view_dirs == cloud.num_points;
-  for (size_t i = 0; view && i < out.size(); ++i) {
-    out[i].view_dir_O = {cloud.view_dir[i][0], cloud.view_dir[i][1], cloud.view_dir[i][2]};
-  }
+  std::vector<fusion::FusedPoint> out = AsFused(wire::PointsFromLcm(cloud));
+  if (cloud.num_view_dirs != cloud.num_points) return out;
+  const std::vector<Eigen::Vector3f> view_dirs = wire::ViewDirsFromLcm(cloud);
+  for (size_t i = 0; i < out.size(); ++i) out[i].view_dir_O = view_dirs[i];
   return out;
 }
 
@@ -94,8 +94,8 @@ mesh::TriangleMesh MovedMesh(const Eigen::Isometry3d& X, mesh::TriangleMesh mesh
 MeshEvaluation EvaluateMeshes(const EpisodeRecord& r, const config::MeshingOptions& options,
                               bool compare_poisson, const Eigen::Isometry3d& X_OtrueO) {
   MeshEvaluation e;
-  const mesh::TriangleMesh final_mesh = Mesh(r.mesh);
-  const std::vector<Eigen::Vector3f> cloud = Points(r.cloud);
+  const mesh::TriangleMesh final_mesh = wire::FromLcm(r.mesh);
+  const std::vector<Eigen::Vector3f> cloud = wire::PointsFromLcm(r.cloud);
   e.has_mesh = HasSurfaceArea(final_mesh);
   if (!final_mesh.triangles.empty() && !e.has_mesh) {
     e.no_mesh_reason = "fusion's mesh has " + std::to_string(final_mesh.triangles.size()) +
@@ -183,7 +183,7 @@ std::vector<Eigen::Matrix<uint8_t, 3, 1>> VertexColors(const mesh::TriangleMesh&
   std::vector<Eigen::Matrix<uint8_t, 3, 1>> colors(m.vertices.size(),
                                                    Eigen::Matrix<uint8_t, 3, 1>(160, 160, 160));
   if (cloud.num_colors != cloud.num_points || cloud.num_points == 0) return colors;
-  const std::vector<Eigen::Vector3f> points = Points(cloud);
+  const std::vector<Eigen::Vector3f> points = wire::PointsFromLcm(cloud);
   const geometry::PointIndex index(&points);
   std::vector<uint32_t> nearest;
   std::vector<float> d2;

@@ -14,6 +14,7 @@
 #include "common/mesh/mesh_io.h"
 #include "common/mesh/surface_sampling.h"
 #include "common/wire/axis_wire.h"
+#include "common/wire/cloud_wire.h"
 #include "eval/mesh_render.h"
 #include "eval/plot.h"
 
@@ -217,7 +218,7 @@ std::vector<Eigen::Vector3f> Moved(const Eigen::Isometry3d& X, std::vector<Eigen
 }
 
 mesh::TriangleMesh AlignedMesh(const EpisodeRecord& r, const EpisodeScores& s) {
-  return MovedMesh(s.tracking.X_OtrueO, Mesh(r.mesh));
+  return MovedMesh(s.tracking.X_OtrueO, wire::FromLcm(r.mesh));
 }
 
 // The timeline's truth samples that the first non-empty cloud (each second's cloud already in
@@ -254,11 +255,12 @@ EpisodeScores Score(const EpisodeRecord& r, bool compare_poisson) {
   EpisodeScores s;
   s.tracking = ScoreTracking(r.poses, r.truth.mesh, r.start_utime);
   const Eigen::Isometry3d& X_OtrueO = s.tracking.X_OtrueO;
-  s.pcd = PointCloudFScores(Moved(X_OtrueO, Points(r.cloud)), r.truth.mesh, 10000, 1);
+  s.pcd = PointCloudFScores(Moved(X_OtrueO, wire::PointsFromLcm(r.cloud)), r.truth.mesh, 10000, 1);
   // No mesh (a cloud with no surface, an episode that did not end): F = 0, and mesh_checks
   // says why.
-  s.mesh = !HasSurfaceArea(Mesh(r.mesh)) ? std::vector<FScore>{{0.002}, {0.005}, {0.010}}
-                                         : MeshFScores(AlignedMesh(r, s), r.truth.mesh, 10000, 2);
+  s.mesh = !HasSurfaceArea(wire::FromLcm(r.mesh))
+               ? std::vector<FScore>{{0.002}, {0.005}, {0.010}}
+               : MeshFScores(AlignedMesh(r, s), r.truth.mesh, 10000, 2);
   s.meshes = EvaluateMeshes(r, config::MeshingOptions(), compare_poisson, X_OtrueO);
   size_t plan = 0;
   double q95 = std::numeric_limits<double>::quiet_NaN();
@@ -316,7 +318,8 @@ void WriteReportFigures(const std::string& dir, const ReportInfo& info, const Ep
     const mesh::TriangleMesh aligned = AlignedMesh(r, s);
     std::vector<Rgb> rgb;
     if (r.cloud.num_points > 0 && r.cloud.num_colors == r.cloud.num_points) {
-      for (const auto& c : VertexColors(Mesh(r.mesh), r.cloud)) rgb.push_back({c[0], c[1], c[2]});
+      for (const auto& c : VertexColors(wire::FromLcm(r.mesh), r.cloud))
+        rgb.push_back({c[0], c[1], c[2]});
     }
     WriteMeshComparisonPng(dir + "/mesh.png", aligned, r.truth.mesh, 3, 320,
                            rgb.size() == aligned.vertices.size() ? &rgb : nullptr);
@@ -336,10 +339,10 @@ void WriteReportFigures(const std::string& dir, const ReportInfo& info, const Ep
 
 void WriteReportPly(const std::string& dir, const EpisodeRecord& r) {
   // Per-vertex RGB: the fused cloud's own colour, the mesh's from its nearest fused point.
-  const mesh::TriangleMesh m = Mesh(r.mesh);
+  const mesh::TriangleMesh m = wire::FromLcm(r.mesh);
   SaveColoredPly(dir + "/mesh.ply", m, VertexColors(m, r.cloud));
   mesh::TriangleMesh cloud_only;
-  cloud_only.vertices = Points(r.cloud);
+  cloud_only.vertices = wire::PointsFromLcm(r.cloud);
   SaveColoredPly(dir + "/fused.ply", cloud_only, VertexColors(cloud_only, r.cloud));
 }
 

@@ -5,6 +5,7 @@
 #include "aurora/keyframe_request_t.hpp"
 #include "common/bus/channels.h"
 #include "common/clock/clock.h"
+#include "common/wire/cloud_wire.h"
 #include "common/wire/image_wire.h"
 #include "common/wire/pose_wire.h"
 
@@ -82,16 +83,7 @@ aurora::point_cloud_t ToLcm(const std::vector<FusedPoint>& cloud, int64_t utime,
 }
 
 aurora::mesh_t ToLcm(const MeshResult& result, int64_t utime) {
-  aurora::mesh_t msg;
-  msg.utime = utime;
-  msg.num_vertices = static_cast<int32_t>(result.mesh.vertices.size());
-  msg.vertex_m.reserve(result.mesh.vertices.size());
-  for (const Eigen::Vector3f& v : result.mesh.vertices)
-    msg.vertex_m.push_back({v.x(), v.y(), v.z()});
-  msg.num_triangles = static_cast<int32_t>(result.mesh.triangles.size());
-  msg.triangle.reserve(result.mesh.triangles.size());
-  for (const Eigen::Vector3i& t : result.mesh.triangles)
-    msg.triangle.push_back({t.x(), t.y(), t.z()});
+  aurora::mesh_t msg = wire::ToLcm(result.mesh, utime);
   msg.watertight = result.closed;
   msg.extraction_ms = static_cast<float>(1e3 * result.seconds);
   return msg;

@@ -19,6 +19,7 @@
 #include "common/config/state_file.h"
 #include "common/geometry/angles.h"
 #include "common/wire/axis_wire.h"
+#include "common/wire/cloud_wire.h"
 #include "common/wire/pose_wire.h"
 
 namespace aurora::planner {
@@ -209,15 +210,8 @@ void PlannerService::OnCloud(const aurora::point_cloud_t& cloud) {
   c.utime = cloud.utime;
   c.keyframes_through = cloud.keyframes_through;
   c.num_points = cloud.num_points;
-  c.points_O.resize(cloud.p_m.size());
-  for (size_t i = 0; i < cloud.p_m.size(); ++i) {
-    c.points_O[i] = Eigen::Vector3f(cloud.p_m[i][0], cloud.p_m[i][1], cloud.p_m[i][2]);
-  }
-  c.view_dirs_O.resize(cloud.view_dir.size());
-  for (size_t i = 0; i < cloud.view_dir.size(); ++i) {
-    c.view_dirs_O[i] =
-        Eigen::Vector3f(cloud.view_dir[i][0], cloud.view_dir[i][1], cloud.view_dir[i][2]);
-  }
+  c.points_O = wire::PointsFromLcm(cloud);
+  c.view_dirs_O = wire::ViewDirsFromLcm(cloud);
   episode_.OnCloud(std::move(c));
   MaybePlan();
 }

@@ -294,8 +294,8 @@ const TrackerService::HandJoints* TrackerService::HandStateFor(
   return best;
 }
 
-sim::JointVector TrackerService::JointsFor(const aurora::rgbd_frame_t& frame) {
-  const HandJoints* best = HandStateFor(frame);
+sim::JointVector TrackerService::JointsFor(const aurora::rgbd_frame_t& frame,
+                                           const HandJoints* best) {
   if (best == nullptr) {
     // No state heard yet: the fingers are taken to be in the grasp pose.
     ++frames_without_hand_state_;
@@ -305,17 +305,16 @@ sim::JointVector TrackerService::JointsFor(const aurora::rgbd_frame_t& frame) {
   return best->q;
 }
 
-bool TrackerService::AtSegmentEnd(const aurora::rgbd_frame_t& frame) const {
-  const HandJoints* h = HandStateFor(frame);
+bool TrackerService::AtSegmentEnd(const HandJoints* h) const {
   return h != nullptr && h->segment_done && h->command_seq >= 0 &&
          h->command_seq != segment_end_keyframed_seq_;
 }
 
 std::optional<image::Mask8> TrackerService::FrameMask(
-    const aurora::rgbd_frame_t& frame, const image::Depth16& depth,
+    const aurora::rgbd_frame_t& frame, const HandJoints* hand, const image::Depth16& depth,
     const std::optional<image::Mask8>& mask_true) {
   if (options_.mask_source() != config::TrackerOptions::SEGMENTATION) return mask_true;
-  return segmentation_->Segment(depth, JointsFor(frame));
+  return segmentation_->Segment(depth, JointsFor(frame, hand));
 }
 
 void TrackerService::ObserveIoU(double iou) {
@@ -384,6 +383,8 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
   pose.has_truth = frame.has_truth;
   pose.X_CO_true = frame.has_truth ? frame.X_CO_true : pose.X_CO;
 
+  // The hand state that goes with the frame, looked up once (no state arrives during OnFrame).
+  const HandJoints* hand = HandStateFor(frame);
   // The depth is decoded once, when the segmentation or the pose source needs it, else for a
   // keyframe only.
   image::Depth16 depth;
@@ -396,7 +397,7 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
       depth = wire::DecodeDepth(frame.depth);
       have_depth = true;
     }
-    mask = FrameMask(frame, depth, mask_true);
+    mask = FrameMask(frame, hand, depth, mask_true);
     if (mask && mask_true) {
       pose.mask_iou_true = static_cast<float>(MaskIoU(*mask, *mask_true));
       ObserveIoU(pose.mask_iou_true);
@@ -456,13 +457,13 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
                       ? aurora::object_pose_t::STATUS_RECOVERED
                       : aurora::object_pose_t::STATUS_TRACKING;
     wire::ToLcm(*X_CO, frame.utime, &pose.X_CO);
-    const bool segment_end = AtSegmentEnd(frame);
+    const bool segment_end = AtSegmentEnd(hand);
     const KeyframeDecision d =
         keyframe_filter_.Observe(*X_CO, pose.visible_area_px, frame.utime, segment_end);
     // Marked once it is keyframed or there is nothing new to see; a blurred or hidden frame
     // leaves it for the next one.
     if (segment_end && (d.is_keyframe || !d.moved_at_segment_end)) {
-      segment_end_keyframed_seq_ = HandStateFor(frame)->command_seq;
+      segment_end_keyframed_seq_ = hand->command_seq;
     }
     pose.visible_area_fraction = static_cast<float>(d.visible_area_fraction);
     pose.pose_update_rad = static_cast<float>(d.delta_theta_rad);

@@ -80,18 +80,20 @@ class TrackerService {
   void RemoveKeyframeFiles();
   // The object's mask for `frame` by the configured source (nullopt: none).
   // `depth`: the frame's, decoded (needed by SEGMENTATION only).
-  std::optional<image::Mask8> FrameMask(const aurora::rgbd_frame_t& frame,
+  // `hand`: the hand state that goes with the frame (HandStateFor).
+  struct HandJoints;
+  std::optional<image::Mask8> FrameMask(const aurora::rgbd_frame_t& frame, const HandJoints* hand,
                                         const image::Depth16& depth,
                                         const std::optional<image::Mask8>& mask_true);
-  struct HandJoints;
   // The hand state that goes with `frame`: the one of its tick, else the nearest in time
   // (null: none heard yet).
   const HandJoints* HandStateFor(const aurora::rgbd_frame_t& frame) const;
-  // The joints of the hand state that goes with `frame`.
-  sim::JointVector JointsFor(const aurora::rgbd_frame_t& frame);
-  // Whether `frame` is the first tracked one after the hand finished a segment (the hand
-  // state that goes with it says segment_done for a command not yet marked).
-  bool AtSegmentEnd(const aurora::rgbd_frame_t& frame) const;
+  // The joints of `hand`, the hand state that goes with `frame` (null: the grasp pose,
+  // counted as a frame without a hand state).
+  sim::JointVector JointsFor(const aurora::rgbd_frame_t& frame, const HandJoints* hand);
+  // Whether a tracked frame whose hand state is `hand` is the first after the hand finished a
+  // segment (`hand` says segment_done for a command not yet marked).
+  bool AtSegmentEnd(const HandJoints* hand) const;
   void ObserveIoU(double iou);
   // IoU at quantile `p` of the frames so far, in thousandths (-1: none).
   int64_t IoUQuantilePermille(double p) const;

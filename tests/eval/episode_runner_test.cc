@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 
+#include "common/wire/cloud_wire.h"
 #include "eval/metrics.h"
 
 namespace aurora::eval {
@@ -32,7 +33,7 @@ TEST(EpisodeRunnerTest, ASeededInProcessEpisodeIsDeterministicAndEndsWithAMesh) 
   EXPECT_GT(a.keyframes, 5);
   EXPECT_EQ(a.frames_missing, 0);
   EXPECT_GE(a.cloud_at_second.size(), 6u);
-  const auto f = PointCloudFScores(Points(a.cloud), a.truth.mesh, 5000, 1);
+  const auto f = PointCloudFScores(wire::PointsFromLcm(a.cloud), a.truth.mesh, 5000, 1);
   EXPECT_GT(f[1].precision, 0.95);  // true poses: what is there is right
   std::system((std::string("rm -rf ") + t1 + " " + t2).c_str());
 }

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "common/mesh/object_library.h"
+#include "common/wire/cloud_wire.h"
 #include "eval/report.h"
 
 namespace aurora::eval {
@@ -95,11 +96,11 @@ TEST(MeshReportTest, AClosedMeshIsCheckedAndColouredFromTheCloud) {
   EXPECT_TRUE(f["manifold"].get<bool>());
   EXPECT_EQ(f["self_intersections"].get<int>(), 0);
   EXPECT_NEAR(f["max_distance_from_cloud_mm"].get<double>(), 0.0, 1e-6);  // its own vertices
-  const auto colors = VertexColors(Mesh(r.mesh), r.cloud);
+  const auto colors = VertexColors(wire::FromLcm(r.mesh), r.cloud);
   ASSERT_EQ(colors.size(), cube.vertices.size());
   EXPECT_EQ(colors[0], (Eigen::Matrix<uint8_t, 3, 1>(200, 10, 30)));
   const std::string dir = TempDir();
-  SaveColoredPly(dir + "/m.ply", Mesh(r.mesh), colors);
+  SaveColoredPly(dir + "/m.ply", wire::FromLcm(r.mesh), colors);
   const mesh::TriangleMesh back = mesh::MakeObject(dir + "/m.ply").mesh;  // read by Assimp
   EXPECT_EQ(back.triangles.size(), cube.triangles.size());
 }

@@ -44,7 +44,12 @@ class KilledFusionTest(unittest.TestCase):
                   cls.camera_killed):
             s.cleanup()
 
-    def assert_completes_like_the_clean_run(self, s, what):
+    def assert_completes_like_the_clean_run(self, s, what, every_keyframe=True):
+        """The schedule's two segments (a third at the budget's edge, when the second ended a
+        tick short of 12 s on the hand's clock, is what the planner's min_remaining_s stops),
+        no fallback, a closed mesh, nothing refused, PCD F@5 within 5 % of the clean run; with
+        `every_keyframe`, every plan on all the keyframes it wanted and fusion through every
+        keyframe the tracker made."""
         self.assertEqual(s.scored.returncode, 0, s.scored.stderr + s.scored.stdout)
         report = s.report()
         self.assertTrue(report["mesh_watertight"])
@@ -52,10 +57,12 @@ class KilledFusionTest(unittest.TestCase):
         self.assertEqual([st["action"] for st in steps], ["+z", "-x"], steps)
         for st in steps:
             self.assertEqual(st["fallback"], "none", st)
-            self.assertEqual(st["keyframes_used"], st["keyframes_wanted"], st)
+            if every_keyframe:
+                self.assertEqual(st["keyframes_used"], st["keyframes_wanted"], st)
         self.assertEqual(s.counter("hand", "commands_refused"), 0, s.summary)
-        self.assertEqual(s.counter("fusion", "keyframes_through"), s.counter("tracker", "keyframes"),
-                         s.summary)
+        if every_keyframe:
+            self.assertEqual(s.counter("fusion", "keyframes_through"),
+                             s.counter("tracker", "keyframes"), s.summary)
         clean = self.clean.report()["pcd_fscore"]["5mm"]
         faulted = report["pcd_fscore"]["5mm"]
         print("PCD F@5 unfaulted %.4f, %s: %.4f (%.1f %%)"
@@ -122,49 +129,23 @@ class KilledFusionTest(unittest.TestCase):
         # under the same command session (the hand refuses nothing).
         s = self.planner_killed
         self.assertEqual([k[0] for k in s.killed], ["planner"], s.killed)
-        self.assertEqual(s.scored.returncode, 0, s.scored.stderr + s.scored.stdout)
-        report = s.report()
-        self.assertTrue(report["mesh_watertight"])
-        steps = report["plan_steps"]
-        self.assertEqual([st["action"] for st in steps], ["+z", "-x"], steps)
-        for st in steps:
-            self.assertEqual(st["fallback"], "none", st)
+        self.assert_completes_like_the_clean_run(s, "planner killed at %.1f s" % s.killed[0][1],
+                                                 every_keyframe=False)
         self.assertEqual(s.counter("planner", "restored_from_checkpoint"), 1, s.summary)
-        self.assertEqual(s.counter("hand", "commands_refused"), 0, s.summary)
-        clean = self.clean.report()["pcd_fscore"]["5mm"]
-        faulted = report["pcd_fscore"]["5mm"]
-        print("PCD F@5 unfaulted %.4f, planner killed at %.1f s: %.4f (%.1f %%)"
-              % (clean, s.killed[0][1], faulted, 100 * faulted / clean))
-        self.assertGreaterEqual(faulted, 0.95 * clean)
 
     def test_fusion_was_killed_mid_episode(self):
         self.assertEqual(len(self.faulted.killed), 1, self.faulted.killed)
 
     def test_the_episode_completes_on_every_keyframe(self):
+        # The respawned fusion integrated every keyframe the tracker made, having asked for
+        # those it missed; PCD F@5 within 5 % of the unfaulted run.
         s = self.faulted
-        self.assertEqual(s.scored.returncode, 0, s.scored.stderr + s.scored.stdout)
-        report = s.report()
-        self.assertTrue(report["mesh_watertight"])
-        steps = report["plan_steps"]
-        # The schedule's two segments. (A third at the budget's edge, when the second ended a
-        # tick short of 12 s on the hand's clock, is what the planner's min_remaining_s stops.)
-        self.assertEqual([st["action"] for st in steps], ["+z", "-x"], steps)
-        for st in steps:
-            self.assertEqual(st["fallback"], "none", st)
-            self.assertEqual(st["keyframes_used"], st["keyframes_wanted"], st)
-        # The respawned fusion integrated every keyframe the tracker made.
-        self.assertEqual(s.counter("fusion", "keyframes_through"), s.counter("tracker", "keyframes"), s.summary)
+        self.assert_completes_like_the_clean_run(s, "fusion killed at %.1f s" % s.killed[0][1])
         self.assertGreater(s.counter("fusion", "keyframes_requested") or 0, 0, s.summary)
 
-    def test_the_reconstruction_is_within_5_percent_of_the_unfaulted_run(self):
+    def test_the_unfaulted_run_reconstructs_the_object(self):
         self.assertEqual(self.clean.scored.returncode, 0, self.clean.scored.stderr)
-        self.assertEqual(self.faulted.scored.returncode, 0, self.faulted.scored.stderr)
-        clean = self.clean.report()["pcd_fscore"]["5mm"]
-        faulted = self.faulted.report()["pcd_fscore"]["5mm"]
-        print("PCD F@5 unfaulted %.4f, fusion killed at %.1f s: %.4f (%.1f %%)"
-              % (clean, self.faulted.killed[0][1], faulted, 100 * faulted / clean))
-        self.assertGreater(clean, 0.9)
-        self.assertGreaterEqual(faulted, 0.95 * clean)
+        self.assertGreater(self.clean.report()["pcd_fscore"]["5mm"], 0.9)
 
 
 if __name__ == "__main__":

@@ -4,8 +4,7 @@
 #include <cmath>
 #include <vector>
 
-#include "common/clock/clock.h"
-#include "services/planner/core/predicted_views.h"
+#include "services/planner/core/grid_strategy.h"
 
 namespace aurora::planner {
 namespace {
@@ -136,44 +135,22 @@ void ScoreView(const std::vector<Ellipsoid>& ellipsoids, const VirtualView& view
 PbNbvStrategy::PbNbvStrategy(const config::PbNbvOptions& options) : options_(options) {}
 
 Decision PbNbvStrategy::Plan(const PlanningInput& input) {
-  Decision d;
-  track_.Observe(input);
-  if (input.points_O.empty()) {  // +z, scores 0
-    track_.Chose(input, d.action);
-    return d;
-  }
-  const double t0 = clock::MonotonicSeconds();
-  const OccupancyGrid grid(input.points_O, input.view_dirs_O, CurrentCamera_O(input).translation(),
-                           options_.grid(), track_.centres_O());
-  const std::vector<Ellipsoid> ellipsoids =
-      ClusterCells(grid, std::max(1, options_.cluster_cells()));
-  const double t_map = clock::MonotonicSeconds();
-  d.gp_update_ms = static_cast<float>(1e3 * (t_map - t0));  // the map update (grid and clusters)
-
   const int image_px = std::max(1, options_.image_px());
-  std::vector<Eigen::Vector3d> nbv_dirs_O(kActions.size(), Eigen::Vector3d::Zero());
-  for (size_t a = 0; a < kActions.size(); ++a) {
+  // The map: the grid's cells clustered into ellipsoids.
+  const auto make_map = [&](const OccupancyGrid& grid) {
+    return ClusterCells(grid, std::max(1, options_.cluster_cells()));
+  };
+  const auto score = [&](const OccupancyGrid&, const std::vector<Ellipsoid>& ellipsoids,
+                         const std::vector<VirtualView>& views) {
     std::vector<double> area(ellipsoids.size(), 0.0);
-    const std::vector<Eigen::Isometry3d> views =
-        PredictedCameraPoses_O(input, kActions[a], std::max(1, options_.views_per_segment()));
-    for (const Eigen::Isometry3d& X_OC : views) {
-      const VirtualView view(X_OC.translation(), grid.centre_O(), grid.bounding_radius_m(),
-                             X_OC.linear().col(1));
+    for (const VirtualView& view : views) {
       ScoreView(ellipsoids, view, image_px, options_.ellipse_sigma(), &area);
     }
-    double score = 0;
-    for (double x : area) score += x;
-    d.scores[a] = static_cast<float>(score);
-    nbv_dirs_O[a] = (views.back().translation() - grid.centre_O()).normalized();
-  }
-  const auto best =
-      static_cast<size_t>(std::max_element(d.scores.begin(), d.scores.end()) - d.scores.begin());
-  d.action = kActions[best];
-  track_.Chose(input, d.action);
-  d.nbv_dir_O = nbv_dirs_O[best];
-  d.nbv_dir_W = input.X_WO.linear() * d.nbv_dir_O;
-  d.scoring_ms = static_cast<float>(1e3 * (clock::MonotonicSeconds() - t_map));
-  return d;
+    double total = 0;
+    for (double x : area) total += x;
+    return total;
+  };
+  return PlanOnGrid(input, options_.grid(), options_.views_per_segment(), &track_, make_map, score);
 }
 
 }  // namespace aurora::planner

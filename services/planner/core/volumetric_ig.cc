@@ -3,8 +3,7 @@
 #include <algorithm>
 #include <vector>
 
-#include "common/clock/clock.h"
-#include "services/planner/core/predicted_views.h"
+#include "services/planner/core/grid_strategy.h"
 
 namespace aurora::planner {
 
@@ -12,31 +11,18 @@ VolumetricIgStrategy::VolumetricIgStrategy(const config::VolumetricIgOptions& op
     : options_(options) {}
 
 Decision VolumetricIgStrategy::Plan(const PlanningInput& input) {
-  Decision d;
-  track_.Observe(input);
-  if (input.points_O.empty()) {  // +z, scores 0
-    track_.Chose(input, d.action);
-    return d;
-  }
-  const double t0 = clock::MonotonicSeconds();
-  const OccupancyGrid grid(input.points_O, input.view_dirs_O, CurrentCamera_O(input).translation(),
-                           options_.grid(), track_.centres_O());
-  const double t_grid = clock::MonotonicSeconds();
-  d.gp_update_ms = static_cast<float>(1e3 * (t_grid - t0));  // the map update (the grid, here)
-
   const int m = std::max(1, options_.rays_per_side());
   const auto rear_weight = static_cast<float>(options_.rear_side_weight());
-  // Per cell, the weight already credited to the action being scored: a cell counts once.
-  std::vector<float> credited(static_cast<size_t>(grid.n()) * grid.n() * grid.n());
-  std::vector<Eigen::Vector3d> nbv_dirs_O(kActions.size(), Eigen::Vector3d::Zero());
-  for (size_t a = 0; a < kActions.size(); ++a) {
+  // The map is the grid itself; per cell, the weight already credited to the action being
+  // scored (a cell counts once).
+  const auto make_map = [](const OccupancyGrid& grid) {
+    return std::vector<float>(static_cast<size_t>(grid.n()) * grid.n() * grid.n());
+  };
+  const auto score = [&](const OccupancyGrid& grid, std::vector<float>& credited,
+                         const std::vector<VirtualView>& views) {
     std::fill(credited.begin(), credited.end(), 0.0f);
     double gain_bits = 0;
-    const std::vector<Eigen::Isometry3d> views =
-        PredictedCameraPoses_O(input, kActions[a], std::max(1, options_.views_per_segment()));
-    for (const Eigen::Isometry3d& X_OC : views) {
-      const VirtualView view(X_OC.translation(), grid.centre_O(), grid.bounding_radius_m(),
-                             X_OC.linear().col(1));
+    for (const VirtualView& view : views) {
       for (int i = 0; i < m; ++i) {
         for (int j = 0; j < m; ++j) {
           const double u = 2.0 * (j + 0.5) / m - 1.0, v = 2.0 * (i + 0.5) / m - 1.0;
@@ -58,19 +44,11 @@ Decision VolumetricIgStrategy::Plan(const PlanningInput& input) {
         }
       }
     }
-    d.scores[a] = static_cast<float>(gain_bits);
-    nbv_dirs_O[a] = (views.back().translation() - grid.centre_O()).normalized();
-  }
-  const auto best =
-      static_cast<size_t>(std::max_element(d.scores.begin(), d.scores.end()) - d.scores.begin());
-  d.action = kActions[best];
-  track_.Chose(input, d.action);
-  // The view direction the chosen action ends at, from the object's centre (O), and the
-  // direction that is in the hand frame now (the side that will face the camera).
-  d.nbv_dir_O = nbv_dirs_O[best];
-  d.nbv_dir_W = input.X_WO.linear() * d.nbv_dir_O;
-  d.num_directions = m * m;
-  d.scoring_ms = static_cast<float>(1e3 * (clock::MonotonicSeconds() - t_grid));
+    return gain_bits;
+  };
+  Decision d =
+      PlanOnGrid(input, options_.grid(), options_.views_per_segment(), &track_, make_map, score);
+  if (!input.points_O.empty()) d.num_directions = m * m;
   return d;
 }
 
