@@ -18,6 +18,7 @@
 #include "services/camera/core/sim_renderer.h"
 #include "services/fusion/core/fusion.h"
 #include "services/fusion/fusion_service.h"
+#include "services/fusion/testing/sim_keyframe.h"
 #include "tools/flags.h"
 
 namespace {
@@ -60,15 +61,7 @@ int main() {
       X_WO.translation() = hand.ObjectCenter_W();
       aurora::camera::SimFrame f;
       renderer.Render(X_WO, hand.GaitJoints(aurora::sim::Axis::kPosZ, 0.3 * k), k, &f);
-      aurora::fusion::DepthKeyframe kf;
-      kf.X_CO = f.X_CO;
-      kf.camera = rig.camera;
-      kf.width = f.depth.width;
-      kf.height = f.depth.height;
-      kf.depth_mm = f.depth.data;
-      for (size_t i = 0; i < kf.depth_mm.size(); ++i) {
-        if (!f.mask.data[i]) kf.depth_mm[i] = 0;
-      }
+      const aurora::fusion::DepthKeyframe kf = aurora::testing::SimKeyframe(f, rig.camera);
       const double t0 = MonotonicSeconds();
       fusion.Integrate(kf);
       const double t1 = MonotonicSeconds();

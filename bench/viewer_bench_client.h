@@ -14,6 +14,8 @@
 #include <string>
 #include <thread>
 
+#include "services/viewer/core/websocket.h"
+
 namespace aurora::viewer {
 
 class BenchClient {
@@ -27,16 +29,8 @@ class BenchClient {
 
  private:
   void SendText(int fd, const std::string& t) {
-    std::string f = {static_cast<char>(0x81)};
-    if (t.size() < 126) {
-      f.push_back(static_cast<char>(0x80 | t.size()));
-    } else {
-      f.push_back(static_cast<char>(0x80 | 126));
-      f.push_back(static_cast<char>(t.size() >> 8));
-      f.push_back(static_cast<char>(t.size() & 0xff));
-    }
-    f += std::string(4, '\0');  // a zero mask
-    f += t;
+    const std::string f = aurora::viewer::EncodeMaskedFrame(aurora::viewer::WsOpcode::kText, t,
+                                                            {0, 0, 0, 0});  // a zero mask
     [[maybe_unused]] ssize_t n = send(fd, f.data(), f.size(), MSG_NOSIGNAL);
   }
 

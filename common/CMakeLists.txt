@@ -35,6 +35,7 @@ add_library(aurora_bus STATIC
   bus/fault_injection.cc
   bus/event_loop.cc
   bus/lcm_url.cc
+  bus/memq_fork.cc
   bus/service_main.cc
   bus/status_reporter.cc
 )

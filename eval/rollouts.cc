@@ -1,8 +1,5 @@
 #include "eval/rollouts.h"
 
-#include <fcntl.h>
-#include <sys/ioctl.h>
-#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -12,6 +9,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "common/bus/memq_fork.h"
 #include "common/mesh/surface_sampling.h"
 #include "eval/metrics.h"
 
@@ -24,21 +22,6 @@ constexpr uint64_t kTruthSeed = 3;
 struct ChildResult {
   double f5 = 0, coverage = 0;
 };
-
-// The write end of the pipe whose read end is `read_fd`: the fd that is the same pipe and
-// open for writing.
-int WriteEndOf(int read_fd) {
-  struct stat r {};
-  if (fstat(read_fd, &r) != 0 || !S_ISFIFO(r.st_mode)) return -1;
-  for (int fd = 0; fd < 4096; ++fd) {
-    struct stat w {};
-    if (fd == read_fd || fstat(fd, &w) != 0) continue;
-    if (w.st_ino == r.st_ino && w.st_dev == r.st_dev &&
-        (fcntl(fd, F_GETFL) & O_ACCMODE) == O_WRONLY)
-      return fd;
-  }
-  return -1;
-}
 
 }  // namespace
 
@@ -79,24 +62,11 @@ std::pair<double, double> Rollouts::F5AndCoverage(
 }
 
 void Rollouts::ReplaceNotifyPipe() {
-  // The child's memq queue is its own copy; its notify pipe must be too, with as many bytes
-  // as the shared one holds now (LCM 1.3.1's memq keeps one byte per queued message).
-  const int write_fd = WriteEndOf(lcm_fd_);
-  if (write_fd < 0) {
-    std::fprintf(stderr, "[rollouts] cannot find the memq notify pipe; rollout abandoned\n");
+  // The child's memq queue is its own copy; its notify pipe must be too.
+  std::string why;
+  if (!bus::GiveForkedChildItsOwnMemqPipe(lcm_fd_, &why)) {
+    std::fprintf(stderr, "[rollouts] %s; rollout abandoned\n", why.c_str());
     _exit(4);
-  }
-  // Copy what the pipe holds (counted, not read: those bytes are the parent's).
-  int pending = 0;
-  if (ioctl(lcm_fd_, FIONREAD, &pending) != 0) _exit(4);
-  int fresh[2];
-  if (pipe(fresh) != 0) _exit(4);
-  dup2(fresh[0], lcm_fd_);
-  dup2(fresh[1], write_fd);
-  close(fresh[0]);
-  close(fresh[1]);
-  for (int i = 0; i < pending; ++i) {
-    if (write(write_fd, "+", 1) != 1) _exit(4);
   }
 }
 

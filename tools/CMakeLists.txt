@@ -14,8 +14,11 @@ target_link_libraries(aurora-teleop PRIVATE aurora_common CLI11::CLI11)
 aurora_warnings(aurora-teleop)
 install(TARGETS aurora-teleop RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-foreach(tool run replay)
-  add_executable(aurora-${tool} ${tool}.cc)
+# The tools over eval/ that read the shipped configs: an episode (run), a replay, the tracker
+# on a YCBInEOAT-layout dataset (`./aurora track`) and sim sequences in that layout.
+foreach(tool run replay make-dataset track-dataset)
+  string(REPLACE "-" "_" source ${tool})
+  add_executable(aurora-${tool} ${source}.cc)
   target_link_libraries(aurora-${tool} PRIVATE aurora_eval CLI11::CLI11)
   target_compile_definitions(aurora-${tool} PRIVATE
     AURORA_CONFIG_DIR_FOR_TOOLS="${AURORA_CONFIG_DIR}")
@@ -34,12 +37,3 @@ add_executable(aurora-make-shapes make_shapes.cc)
 target_link_libraries(aurora-make-shapes PRIVATE aurora_mesh CLI11::CLI11)
 aurora_warnings(aurora-make-shapes)
 
-# The tracker on a YCBInEOAT-layout dataset (`./aurora track`) and sim sequences in that layout.
-foreach(tool make-dataset track-dataset)
-  string(REPLACE "-" "_" source ${tool})
-  add_executable(aurora-${tool} ${source}.cc)
-  target_link_libraries(aurora-${tool} PRIVATE aurora_eval CLI11::CLI11)
-  target_compile_definitions(aurora-${tool} PRIVATE
-    AURORA_CONFIG_DIR_FOR_TOOLS="${AURORA_CONFIG_DIR}")
-  aurora_warnings(aurora-${tool})
-endforeach()

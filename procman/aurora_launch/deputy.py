@@ -324,11 +324,7 @@ class DeputySession(Session):
 
     def command_status(self, run):
         status = self.types.cmd_status_t()
-        cmd = status.cmd = self.types.cmd_t()
-        spec = run.spec
-        cmd.command_id, cmd.exec_str, cmd.group = spec.name, spec.exec_str, spec.group
-        cmd.auto_respawn, cmd.stop_signal = spec.auto_respawn, spec.stop_signal
-        cmd.stop_time_allowed = float(spec.stop_time_allowed)
+        status.cmd = bus.command_of(self.types, run.spec)
         alive = run.state in (RUNNING, STOPPING) and run.popen is not None
         status.pid = run.popen.pid if alive else 0
         status.actual_runid = run.actual_runid

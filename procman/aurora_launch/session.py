@@ -117,12 +117,17 @@ class Session:
                 return False
             time.sleep(TICK_S)
 
-    def poll(self):
-        now = time.monotonic()
+    def check_duration_and_escalation(self, now):
+        """What every role's loop does first: --duration ends the session, a second signal
+        kills everything."""
         if self.duration and not self.stop_requested and now - self.t0 >= self.duration:
             self.stop_requested = f"--duration {self.duration:g} s elapsed"
         if self.escalate and not self.escalated:
             self.kill_everything()
+
+    def poll(self):
+        now = time.monotonic()
+        self.check_duration_and_escalation(now)
         for run in self.runs.values():
             if run.state == RUNNING and run.popen.poll() is not None:
                 self.record_exit(run)

@@ -94,10 +94,7 @@ class SheriffSession(Session):
     # -- the loop
     def poll(self):
         now = time.monotonic()
-        if self.duration and not self.stop_requested and now - self.t0 >= self.duration:
-            self.stop_requested = f"--duration {self.duration:g} s elapsed"
-        if self.escalate and not self.escalated:
-            self.kill_everything()
+        self.check_duration_and_escalation(now)
         self.bus.handle_pending()
         for deputy in self.deputies.values():
             self.check_deputy(deputy, now)
@@ -142,11 +139,7 @@ class SheriffSession(Session):
         orders.sheriff_id = self.sheriff_id
         for run in self.runs_of(deputy.deputy_id):
             desired = self.types.cmd_desired_t()
-            cmd = desired.cmd = self.types.cmd_t()
-            spec = run.spec
-            cmd.command_id, cmd.exec_str, cmd.group = spec.name, spec.exec_str, spec.group
-            cmd.auto_respawn, cmd.stop_signal = spec.auto_respawn, spec.stop_signal
-            cmd.stop_time_allowed = float(spec.stop_time_allowed)
+            desired.cmd = bus.command_of(self.types, run.spec)
             desired.desired_runid, desired.force_quit = run.desired_runid, run.force_quit
             orders.cmds.append(desired)
         orders.ncmds = len(orders.cmds)

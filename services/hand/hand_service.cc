@@ -17,12 +17,6 @@
 namespace aurora::hand {
 namespace {
 
-int64_t SteadyUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 // Consistency of the options beyond single-field ranges; returns them.
 // @throws config::ConfigError
 const config::HandOptions& Checked(const config::HandOptions& o, const std::string& config_path) {
@@ -382,7 +376,7 @@ void HandService::OnEstopTrip(int64_t seen_steady_us) {
   safety_.EngageEstop((gpio_ ? gpio_->estop_description() : std::string("e-stop line")) +
                       " engaged");
   backend_->StopNow();
-  const int64_t now = SteadyUs();
+  const int64_t now = clock::MonotonicUs();
   last_estop_stopped_steady_us_ = now;
   last_estop_latency_us_ = now - seen_steady_us;
   estop_from_line_ = true;
@@ -424,8 +418,8 @@ void HandService::PollGpio() {
       // at start-up.
       EngageEstop(gpio_->estop_description() + " engaged");
       estop_from_line_ = true;
-      last_estop_stopped_steady_us_ = SteadyUs();
-      last_estop_latency_us_ = SteadyUs() - s.estop_engaged_steady_us;
+      last_estop_stopped_steady_us_ = clock::MonotonicUs();
+      last_estop_latency_us_ = clock::MonotonicUs() - s.estop_engaged_steady_us;
       rearm_presses_seen_ = s.rearm_presses;
     } else if (!s.estop_engaged && safety_.mode() == HandMode::kEstop && estop_from_line_) {
       ReleaseEstop();  // STOPPED: a STOP command or the re-arm line re-arms

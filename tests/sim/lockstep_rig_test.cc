@@ -21,6 +21,7 @@
 #include "common/config/config_loader.h"
 #include "common/mesh/object_library.h"
 #include "common/mesh/surface_sampling.h"
+#include "common/testing/hand_commands.h"
 #include "common/testing/service_fixture.h"
 #include "eval/metrics.h"
 #include "services/camera/camera_service.h"
@@ -59,13 +60,8 @@ Recording RunEpisode() {
   int64_t seq = 0;
   auto command = [&](int64_t utime) {
     if (next >= schedule.size()) return;
-    aurora::hand_command_t c{};
-    c.utime = utime;
-    c.seq = ++seq;
-    c.source = "planner";
-    c.axis = schedule[next++];
-    c.segment_duration_s = 1.0;
-    planner.Publish(channels::kHandCommand, c);
+    planner.Publish(channels::kHandCommand,
+                    testing::PlannerCommand(utime, ++seq, schedule[next++], 1.0));
   };
   bool waiting_for_segment = false;
   planner.Subscribe<aurora::rgbd_frame_t>(channels::kRgbd, [&](const aurora::rgbd_frame_t& f) {
@@ -142,13 +138,8 @@ TEST(LockstepRigTest, TheFusedCloudOfTrueKeyframesLiesOnTheObjectAndGrows) {
     if (s.tick != 0)
       cloud_size_at_segment_end.push_back(clouds.empty() ? 0 : clouds.back().p_m.size());
     if (next >= schedule.size()) return;
-    aurora::hand_command_t c{};
-    c.utime = s.utime;
-    c.seq = ++seq;
-    c.source = "planner";
-    c.axis = schedule[next++];
-    c.segment_duration_s = 3.0;
-    planner.Publish(channels::kHandCommand, c);
+    planner.Publish(channels::kHandCommand,
+                    testing::PlannerCommand(s.utime, ++seq, schedule[next++], 3.0));
   });
   loop.RunUntil([&] { return cloud_size_at_segment_end.size() >= 3; }, 120.0);
   ASSERT_EQ(cloud_size_at_segment_end.size(), 3u);

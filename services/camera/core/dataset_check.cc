@@ -12,6 +12,7 @@
 #include <map>
 
 #include "common/config/config_loader.h"
+#include "common/geometry/angles.h"
 #include "common/image/png.h"
 #include "services/camera/core/dataset_source.h"
 
@@ -237,7 +238,7 @@ DatasetSummary CheckDataset(const std::string& folder, const DatasetCheckOptions
            std::to_string(static_cast<int>(100 * options.max_principal_point_offset)) +
            " % of the size): intrinsics of another resolution?");
   }
-  const double fov_deg = 2 * std::atan(w / (2 * k.fx_px)) * 180 / M_PI;
+  const double fov_deg = geometry::RadToDeg(2 * std::atan(w / (2 * k.fx_px)));
   if (fov_deg < options.min_fov_deg || fov_deg > options.max_fov_deg ||
       std::abs(k.fx_px / k.fy_px - 1) > 0.2) {
     char b[160];

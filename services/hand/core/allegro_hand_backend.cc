@@ -5,18 +5,13 @@
 #include <cmath>
 #include <cstdio>
 
+#include "common/clock/clock.h"
 #include "common/config/config_loader.h"
 
 namespace aurora::hand {
 namespace {
 
 namespace ag = allegro;
-
-int64_t SteadyUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 
 std::string FingerWho(int f) {
   return std::string("finger ") + std::to_string(f) + " (" + ag::FingerName(f) + ", joints " +
@@ -73,11 +68,11 @@ void AllegroHandBackend::StartUp() {
     throw HardwareError(Where() + ": cannot send the start-up frames (" + can_->last_send_error() +
                         "); the hand was not started");
   }
-  const int64_t start_us = SteadyUs();
+  const int64_t start_us = clock::MonotonicUs();
   const int64_t deadline_us = start_us + static_cast<int64_t>(options_.start_timeout_ms() * 1000);
   std::array<bool, ag::kFingers> seen{};
   std::string errors;
-  for (int64_t now = start_us; now < deadline_us; now = SteadyUs()) {
+  for (int64_t now = start_us; now < deadline_us; now = clock::MonotonicUs()) {
     const CanReceived r = can_->Receive(deadline_us - now);
     if (r.kind == CanReceived::kError) {
       errors = r.error;
@@ -87,7 +82,7 @@ void AllegroHandBackend::StartUp() {
     const auto pose = ag::DecodeFingerPose(r.frame, id);
     if (!pose) continue;
     seen[pose->finger] = true;
-    last_pose_us_[pose->finger] = SteadyUs();
+    last_pose_us_[pose->finger] = clock::MonotonicUs();
     for (int k = 0; k < 4; ++k)
       reading_.joint_position_rad[4 * pose->finger + k] = pose->joint_rad[k];
     if (std::all_of(seen.begin(), seen.end(), [](bool s) { return s; })) break;
@@ -198,7 +193,7 @@ void AllegroHandBackend::Step(double dt_s) {
   reading_.segment_done = false;
   error_this_tick_ = false;
   segments_.Advance(dt_s, &reading_);
-  Drain(SteadyUs());
+  Drain(clock::MonotonicUs());
   error_ticks_in_a_row_ = error_this_tick_ ? error_ticks_in_a_row_ + 1 : 0;
   if (error_ticks_in_a_row_ >= options_.max_error_ticks()) {
     Fault(Where() + ": error frames in " + std::to_string(error_ticks_in_a_row_) +

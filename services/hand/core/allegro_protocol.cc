@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/geometry/angles.h"
+
 namespace aurora::hand::allegro {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using geometry::kPi;
 
 void PutI16(int16_t v, uint8_t* out) {
   const auto u = static_cast<uint16_t>(v);

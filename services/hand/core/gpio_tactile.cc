@@ -11,18 +11,13 @@
 #include <cstring>
 #include <utility>
 
+#include "common/clock/clock.h"
 #include "common/config/config_loader.h"
 
 namespace aurora::hand {
 namespace {
 
 constexpr const char* kConsumer = "aurora-hand";
-
-int64_t SteadyUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 
 bool IsOffset(const std::string& s) {
   if (s.empty() || s.size() > 6) return false;
@@ -90,7 +85,7 @@ GpioTactile::GpioTactile(const config::GpioOptions& options, const std::string& 
     chip_ = nullptr;
     throw;
   }
-  start_us_ = SteadyUs();
+  start_us_ = clock::MonotonicUs();
   if (estop_ != nullptr) ReadEstopLevel(start_us_);  // engaged at start-up: stopped at once
   thread_ = std::thread([this] { Run(); });
 }
@@ -128,7 +123,7 @@ GpioSnapshot GpioTactile::snapshot() const {
 }
 
 double GpioTactile::measured_rate_hz() const {
-  const double s = (SteadyUs() - start_us_) * 1e-6;
+  const double s = (clock::MonotonicUs() - start_us_) * 1e-6;
   return s > 0 ? snapshot().samples / s : 0;
 }
 
@@ -171,9 +166,9 @@ void GpioTactile::ReadEstopLevel(int64_t now_us) {
 
 void GpioTactile::Run() {
   const int64_t period_us = static_cast<int64_t>(1e6 / options_.sample_rate_hz());
-  int64_t next_us = SteadyUs();
+  int64_t next_us = clock::MonotonicUs();
   while (!stop_) {
-    const int64_t now = SteadyUs();
+    const int64_t now = clock::MonotonicUs();
     if (now >= next_us) {
       sim::TactileVector touch{};
       for (int i = 0; i < sim::kNumTactile; ++i) {
@@ -199,7 +194,7 @@ void GpioTactile::Run() {
     if (estop_) fds[n++] = {gpiod_line_event_get_fd(estop_), POLLIN, 0};
     const int rearm_at = rearm_ ? n : -1;
     if (rearm_) fds[n++] = {gpiod_line_event_get_fd(rearm_), POLLIN, 0};
-    const int64_t wait_us = std::max<int64_t>(0, next_us - SteadyUs());
+    const int64_t wait_us = std::max<int64_t>(0, next_us - clock::MonotonicUs());
     timespec ts{static_cast<time_t>(wait_us / 1000000),
                 static_cast<long>((wait_us % 1000000) * 1000)};
     if (ppoll(fds, static_cast<nfds_t>(n), &ts, nullptr) <= 0) continue;
@@ -208,12 +203,12 @@ void GpioTactile::Run() {
       while (gpiod_line_event_read_fd(fds[estop_at].fd, &ev) == 0) {
         // Every event is an engaging edge (the only direction requested): trip on the edge
         // itself, the level may already have bounced back.
-        const int64_t now_us = SteadyUs();
+        const int64_t now_us = clock::MonotonicUs();
         if (Trip(now_us)) CallEstopCallback(now_us);  // stop now, not at the next tick
         pollfd more{fds[estop_at].fd, POLLIN, 0};
         if (poll(&more, 1, 0) <= 0) break;
       }
-      ReadEstopLevel(SteadyUs());
+      ReadEstopLevel(clock::MonotonicUs());
     }
     if (rearm_at >= 0 && (fds[rearm_at].revents & POLLIN)) {
       gpiod_line_event ev;

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "common/config/config_loader.h"
+#include "common/geometry/angles.h"
 
 namespace aurora::hand {
 namespace {
@@ -19,7 +20,7 @@ namespace {
 namespace dxl = dynamixel;
 namespace xc = dynamixel::xc330;
 
-constexpr double kPi = 3.14159265358979323846;
+using geometry::kPi;
 constexpr int64_t kStartUpReplyTimeoutUs = 50000;
 
 std::vector<uint8_t> U8(int v) { return {static_cast<uint8_t>(v)}; }

@@ -4,11 +4,12 @@
 #include <stdexcept>
 
 #include "common/config/config_loader.h"
+#include "common/geometry/angles.h"
 
 namespace aurora::hand {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using geometry::kPi;
 constexpr int kFingers = 4;
 constexpr int kThumb = 3;
 

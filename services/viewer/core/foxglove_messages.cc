@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "common/geometry/angles.h"
+
 namespace aurora::viewer {
 namespace {
 
@@ -161,7 +163,7 @@ foxglove::SceneUpdate MakeUncertaintyScene(int64_t utime, const UncertaintyField
   // Balls a third of their spacing on the sphere (N directions cover 4 pi R^2): the cloud shows
   // through.
   const double n = std::max<double>(1.0, static_cast<double>(field.u_O.size()));
-  const double ball_m = 0.35 * std::sqrt(4 * M_PI / n) * R;
+  const double ball_m = 0.35 * std::sqrt(4 * geometry::kPi / n) * R;
   for (size_t i = 0; i < field.u_O.size() && i < field.score.size(); ++i) {
     foxglove::SpherePrimitive* s = e->add_spheres();
     SetPose(field.c_O + R * field.u_O[i].cast<double>(), Eigen::Quaterniond::Identity(),

@@ -109,22 +109,44 @@ std::string ChooseSubprotocol(const std::string& offered,
   return "";
 }
 
-std::string EncodeFrame(WsOpcode opcode, const std::string& payload) {
+namespace {
+
+// A final frame's head: FIN and the opcode, the mask bit and the payload length (7, 16 or 64
+// bits).
+std::string FrameHead(WsOpcode opcode, uint64_t n, bool masked) {
   std::string f;
-  f.reserve(payload.size() + 10);
   f.push_back(static_cast<char>(0x80 | static_cast<uint8_t>(opcode)));
-  const uint64_t n = payload.size();
+  const uint8_t mask_bit = masked ? 0x80 : 0;
   if (n < 126) {
-    f.push_back(static_cast<char>(n));
+    f.push_back(static_cast<char>(mask_bit | n));
   } else if (n <= 0xffff) {
-    f.push_back(static_cast<char>(126));
+    f.push_back(static_cast<char>(mask_bit | 126));
     f.push_back(static_cast<char>(n >> 8));
     f.push_back(static_cast<char>(n & 0xff));
   } else {
-    f.push_back(static_cast<char>(127));
+    f.push_back(static_cast<char>(mask_bit | 127));
     for (int i = 7; i >= 0; --i) f.push_back(static_cast<char>((n >> (8 * i)) & 0xff));
   }
+  return f;
+}
+
+}  // namespace
+
+std::string EncodeFrame(WsOpcode opcode, const std::string& payload) {
+  std::string f = FrameHead(opcode, payload.size(), /*masked=*/false);
+  f.reserve(f.size() + payload.size());
   f.append(payload);
+  return f;
+}
+
+std::string EncodeMaskedFrame(WsOpcode opcode, const std::string& payload,
+                              const std::array<uint8_t, 4>& mask) {
+  std::string f = FrameHead(opcode, payload.size(), /*masked=*/true);
+  f.reserve(f.size() + 4 + payload.size());
+  for (const uint8_t m : mask) f.push_back(static_cast<char>(m));
+  for (size_t i = 0; i < payload.size(); ++i) {
+    f.push_back(static_cast<char>(static_cast<uint8_t>(payload[i]) ^ mask[i % 4]));
+  }
   return f;
 }
 

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -44,6 +45,10 @@ enum class WsOpcode : uint8_t {
 
 // One unmasked, final server frame.
 std::string EncodeFrame(WsOpcode opcode, const std::string& payload);
+// One final client frame, masked with `mask` (the test and bench clients'; any opcode value,
+// a reserved one included, is sent as given).
+std::string EncodeMaskedFrame(WsOpcode opcode, const std::string& payload,
+                              const std::array<uint8_t, 4>& mask);
 std::string EncodeCloseFrame(uint16_t code, const std::string& reason);
 
 // Client frames in, whole messages out: unmasks, reassembles fragments, answers nothing itself.

@@ -20,6 +20,7 @@
 #include "eval/metrics.h"
 #include "services/camera/core/sim_renderer.h"
 #include "services/fusion/core/mesh_extraction.h"
+#include "services/fusion/testing/sim_keyframe.h"
 
 namespace aurora::fusion {
 namespace {
@@ -47,20 +48,8 @@ class FreeSpaceVolumeTest : public ::testing::Test {
     X_WO.translation() = hand_->ObjectCenter_W();
     camera::SimFrame f;
     renderer.Render(X_WO, hand_->HoldJoints(), 100 + id, &f);
-    DepthKeyframe kf;
+    DepthKeyframe kf = testing::SimKeyframe(f, rig_.camera, /*scene_depth=*/true);
     kf.id = id;
-    kf.X_CO = f.X_CO;
-    kf.camera = rig_.camera;
-    kf.width = f.depth.width;
-    kf.height = f.depth.height;
-    kf.depth_mm = f.depth.data;
-    for (size_t i = 0; i < kf.depth_mm.size(); ++i) {
-      if (!f.mask.data[i]) kf.depth_mm[i] = 0;
-    }
-    kf.scene_depth_mm = f.depth.data;
-    for (size_t i = 0; i < kf.depth_mm.size(); ++i) {
-      if (f.mask.data[i]) kf.scene_depth_mm[i] = 0;
-    }
     return kf;
   }
 

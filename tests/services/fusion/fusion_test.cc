@@ -18,6 +18,7 @@
 #include "common/wire/image_wire.h"
 #include "services/camera/core/sim_renderer.h"
 #include "services/fusion/fusion_service.h"
+#include "services/fusion/testing/sim_keyframe.h"
 
 namespace aurora::fusion {
 namespace {
@@ -54,16 +55,7 @@ class FusionTest : public ::testing::Test {
     X_WO.translation() = hand_.ObjectCenter_W();
     camera::SimFrame f;
     renderer.Render(X_WO, hand_.HoldJoints(), seed, &f);
-    DepthKeyframe kf;
-    kf.X_CO = f.X_CO;
-    kf.camera = rig_.camera;
-    kf.width = f.depth.width;
-    kf.height = f.depth.height;
-    kf.depth_mm = f.depth.data;
-    for (size_t i = 0; i < kf.depth_mm.size(); ++i) {
-      if (!f.mask.data[i]) kf.depth_mm[i] = 0;
-    }
-    return kf;
+    return testing::SimKeyframe(f, rig_.camera);
   }
 
   config::Rig rig_;

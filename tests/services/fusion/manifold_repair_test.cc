@@ -69,9 +69,9 @@ TEST(ManifoldRepairTest, AWallCutAlongDifferentDiagonalsOnItsTwoSidesIsRemoved) 
   EXPECT_NEAR(after.volume_m3, 2.0, 1e-6);
 }
 
-TEST(ManifoldRepairTest, TwoBoxesTouchingAlongAnEdgeAreCutApart) {
-  // The second box at (1, 1, 0): it shares the first box's edge x = 1, y = 1 (vertices 3
-  // and 7), which then has 4 triangles.
+// Two unit boxes, the second at (1, 1, 0): it shares the first box's edge x = 1, y = 1
+// (vertices 3 and 7), which then has 4 triangles.
+TriangleMesh BoxesSharingAnEdge() {
   TriangleMesh mesh;
   AppendBox(0.f, &mesh);
   AppendBox(1.f, &mesh);
@@ -82,6 +82,11 @@ TEST(ManifoldRepairTest, TwoBoxesTouchingAlongAnEdgeAreCutApart) {
       if (t[k] == 12) t[k] = 7;  // (1, 1, 1)
     }
   }
+  return mesh;
+}
+
+TEST(ManifoldRepairTest, TwoBoxesTouchingAlongAnEdgeAreCutApart) {
+  TriangleMesh mesh = BoxesSharingAnEdge();
   const MeshStats before = ComputeStats(mesh);
   ASSERT_FALSE(before.closed);
   EXPECT_EQ(before.nonmanifold_edges, 1);
@@ -101,16 +106,7 @@ TEST(ManifoldRepairTest, TwoBoxesTouchingAlongAnEdgeAreCutApart) {
 }
 
 TEST(ManifoldRepairTest, TrianglesOnAnEdgeOfMoreThanTwoCanBeCutOutAndTheHolesClosed) {
-  TriangleMesh mesh;
-  AppendBox(0.f, &mesh);
-  AppendBox(1.f, &mesh);
-  for (int i = 8; i < 16; ++i) mesh.vertices[i].y() += 1.f;
-  for (Eigen::Vector3i& t : mesh.triangles) {
-    for (int k = 0; k < 3; ++k) {
-      if (t[k] == 8) t[k] = 3;
-      if (t[k] == 12) t[k] = 7;
-    }
-  }
+  TriangleMesh mesh = BoxesSharingAnEdge();
   ASSERT_EQ(ComputeStats(mesh).nonmanifold_edges, 1);
   EXPECT_EQ(RemoveNonManifoldEdgeTriangles(&mesh), 4);
   EXPECT_EQ(ComputeStats(mesh).nonmanifold_edges, 0);

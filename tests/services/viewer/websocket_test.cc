@@ -72,6 +72,21 @@ TEST(WebSocketTest, ServerFramesCarryTheirLengthInEachForm) {
   }
 }
 
+// The test and bench clients' encoder against this file's own, and through the decoder.
+TEST(WebSocketTest, MaskedClientFramesCarryTheirLengthInEachFormAndDecode) {
+  for (size_t n : {0u, 125u, 126u, 65535u, 65536u}) {
+    std::string payload(n, 'x');
+    for (size_t i = 0; i < n; ++i) payload[i] = static_cast<char>('a' + i % 26);
+    const std::string f = EncodeMaskedFrame(WsOpcode::kText, payload, {'w', 'x', 'y', 'z'});
+    EXPECT_EQ(f, ClientFrame(0x1, payload, true, "wxyz")) << n;
+    FrameDecoder d(1 << 20);
+    std::vector<FrameDecoder::Message> out;
+    ASSERT_TRUE(d.Feed(f.data(), f.size(), &out)) << d.error();
+    ASSERT_EQ(out.size(), 1u) << n;
+    EXPECT_EQ(out[0].payload, payload);
+  }
+}
+
 TEST(WebSocketTest, DecoderUnmasksReassemblesAndPassesControlFramesBetweenFragments) {
   FrameDecoder d(1 << 20);
   std::vector<FrameDecoder::Message> out;

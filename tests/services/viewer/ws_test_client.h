@@ -12,6 +12,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "services/viewer/core/websocket.h"
+
 namespace aurora::viewer::testing {
 
 using Json = nlohmann::json;
@@ -70,18 +72,7 @@ class Client {
   const std::string& head() const { return head_; }
   const std::string& raw() const { return in_; }
   void SendText(const std::string& t, uint8_t opcode = 0x1) {
-    std::string f;
-    f.push_back(static_cast<char>(0x80 | opcode));
-    if (t.size() < 126) {
-      f.push_back(static_cast<char>(0x80 | t.size()));
-    } else {
-      f.push_back(static_cast<char>(0x80 | 126));
-      f.push_back(static_cast<char>(t.size() >> 8));
-      f.push_back(static_cast<char>(t.size() & 0xff));
-    }
-    f += std::string("\x01\x02\x03\x04", 4);
-    for (size_t i = 0; i < t.size(); ++i) f.push_back(static_cast<char>(t[i] ^ (1 + i % 4)));
-    Send(f);
+    Send(viewer::EncodeMaskedFrame(static_cast<viewer::WsOpcode>(opcode), t, {1, 2, 3, 4}));
   }
   // The next whole server frame: (opcode, payload); false on timeout.
   bool NextFrame(uint8_t* opcode, std::string* payload, double timeout_s = 3) {

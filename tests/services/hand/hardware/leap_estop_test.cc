@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "common/clock/clock.h"
+#include "common/testing/hand_commands.h"
 #include "common/testing/service_fixture.h"
 #include "services/hand/hand_service.h"
 #include "tests/services/hand/hardware/dynamixel_emulator.h"
@@ -28,13 +29,8 @@ using aurora::hand_state_t;
 class LeapEstopTest : public aurora::testing::ServiceFixture<HandService, config::HandOptions> {
  protected:
   void Command(int64_t seq, int8_t axis) {
-    hand_command_t c{};
-    c.utime = clock::WallClockUtime();
-    c.seq = seq;
-    c.source = "planner";
-    c.axis = axis;
-    c.segment_duration_s = 30;
-    Publish(channels::kHandCommand, c);
+    Publish(channels::kHandCommand,
+            aurora::testing::PlannerCommand(clock::WallClockUtime(), seq, axis, 30));
   }
 };
 

@@ -14,6 +14,7 @@
 
 #include "common/config/config_loader.h"
 #include "tests/services/hand/hardware/dynamixel_emulator.h"
+#include "tests/services/hand/hardware/leap_error_of.h"
 #include "tests/services/hand/joint_limits_text.h"
 
 namespace aurora::hand {
@@ -50,15 +51,6 @@ void RunTicks(LeapHandBackend* b, double seconds, double rate_hz = 100) {
     next += period;
     std::this_thread::sleep_until(next);
   }
-}
-
-std::string ErrorOf(const config::HandOptions& o) {
-  try {
-    LeapHandBackend b(o, "hand_leap_test.pbtxt");
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(LeapAngleTest, LeapIsAllegroPlusPi) {
@@ -248,24 +240,25 @@ TEST(LeapBackendTest, ALateAnswerIsAMissedReadAndOnTimeIsFine) {
 }
 
 TEST(LeapBackendTest, AMissingDeviceIsNamed) {
-  EXPECT_THAT(ErrorOf(Options("/dev/does-not-exist-hand")),
+  EXPECT_THAT(LeapErrorOf(Options("/dev/does-not-exist-hand")),
               HasSubstr("serial device /dev/does-not-exist-hand: cannot open (No such file"));
 }
 
 TEST(LeapBackendTest, ANonTtyDeviceIsNamed) {
-  EXPECT_THAT(ErrorOf(Options("/dev/null")), HasSubstr("serial device /dev/null: not a terminal"));
+  EXPECT_THAT(LeapErrorOf(Options("/dev/null")),
+              HasSubstr("serial device /dev/null: not a terminal"));
 }
 
 TEST(LeapBackendTest, ABusyDeviceIsRefused) {
   testing::DynamixelEmulator emu;
   LeapHandBackend first(Options(emu.device()), "x.pbtxt");
-  EXPECT_THAT(ErrorOf(Options(emu.device())),
+  EXPECT_THAT(LeapErrorOf(Options(emu.device())),
               HasSubstr("serial device " + emu.device() + ": busy"));
 }
 
 TEST(LeapBackendTest, AnUnsupportedBaudRateIsNamed) {
   testing::DynamixelEmulator emu;
-  EXPECT_THAT(ErrorOf(Options(emu.device(), "baud_rate: 250000")),
+  EXPECT_THAT(LeapErrorOf(Options(emu.device(), "baud_rate: 250000")),
               HasSubstr("serial device " + emu.device() +
                         ": baud rate 250000 is not a termios speed (allowed: 9600, 57600"));
   try {
@@ -278,7 +271,7 @@ TEST(LeapBackendTest, AnUnsupportedBaudRateIsNamed) {
 
 TEST(LeapBackendTest, AWrongBaudRateNamesTheIdsAndTheHandNeverMoves) {
   testing::DynamixelEmulator emu;  // servos at 4 Mbaud
-  const std::string e = ErrorOf(Options(emu.device(), "baud_rate: 1000000 ping_attempts: 1"));
+  const std::string e = LeapErrorOf(Options(emu.device(), "baud_rate: 1000000 ping_attempts: 1"));
   EXPECT_THAT(e, HasSubstr("at 1000000 baud: servo ids 0 (joint 0 (index MCP side)), 1"));
   EXPECT_THAT(e, HasSubstr("set to this baud rate"));
   for (int id = 0; id < 16; ++id) {
@@ -290,7 +283,7 @@ TEST(LeapBackendTest, AWrongBaudRateNamesTheIdsAndTheHandNeverMoves) {
 TEST(LeapBackendTest, AServoThatDoesNotAnswerAtStartUpIsNamedAndTheHandNeverMoves) {
   testing::DynamixelEmulator emu;
   emu.SetSilent(11, true);
-  const std::string e = ErrorOf(Options(emu.device()));
+  const std::string e = LeapErrorOf(Options(emu.device()));
   EXPECT_THAT(e, HasSubstr("LEAP hand on " + emu.device()));
   EXPECT_THAT(e, HasSubstr("servo id 11 (joint 11 (ring DIP)) did not answer a ping"));
   EXPECT_THAT(e, Not(HasSubstr("servo id 10")));
@@ -302,18 +295,18 @@ TEST(LeapBackendTest, AMissingIdInTheEmulatedBusIsNamed) {
   testing::DynamixelEmulator::Options eo;
   eo.ids = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 16};  // 15 is wired as 16
   testing::DynamixelEmulator emu(eo);
-  EXPECT_THAT(ErrorOf(Options(emu.device(), "ping_attempts: 1")),
+  EXPECT_THAT(LeapErrorOf(Options(emu.device(), "ping_attempts: 1")),
               HasSubstr("servo id 15 (joint 15 (thumb DIP)) did not answer"));
 }
 
 TEST(LeapBackendTest, BadOptionsAreNamed) {
   testing::DynamixelEmulator emu;
-  EXPECT_THAT(ErrorOf(Options(emu.device(), "servo_ids: [1, 2, 3]")),
+  EXPECT_THAT(LeapErrorOf(Options(emu.device(), "servo_ids: [1, 2, 3]")),
               HasSubstr("field 'leap.servo_ids' needs 16 ids, got 3"));
   config::HandOptions no_limits = Options(emu.device());
   no_limits.clear_joint_min_rad();
   no_limits.clear_joint_max_rad();
-  EXPECT_THAT(ErrorOf(no_limits), HasSubstr("backend LEAP needs joint limits"));
+  EXPECT_THAT(LeapErrorOf(no_limits), HasSubstr("backend LEAP needs joint limits"));
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/clock/clock.h"
+#include "common/testing/hand_commands.h"
 #include "common/testing/service_fixture.h"
 #include "services/hand/core/serial_port.h"
 #include "services/hand/hand_service.h"
@@ -64,13 +65,8 @@ class LeapServiceTest : public aurora::testing::ServiceFixture<HandService, conf
     Publish(channels::kStatus, h);
   }
   void Rotate(int64_t seq, int8_t axis, double duration_s) {
-    hand_command_t c{};
-    c.utime = clock::WallClockUtime();
-    c.seq = seq;
-    c.source = "planner";
-    c.axis = axis;
-    c.segment_duration_s = duration_s;
-    Publish(channels::kHandCommand, c);
+    Publish(channels::kHandCommand,
+            aurora::testing::PlannerCommand(clock::WallClockUtime(), seq, axis, duration_s));
   }
   // Heartbeats at 50 Hz for `seconds`.
   void KeepAlive(double seconds) {

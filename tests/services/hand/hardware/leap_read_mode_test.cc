@@ -16,6 +16,7 @@
 #include "common/config/config_loader.h"
 #include "services/hand/core/leap_hand_backend.h"
 #include "tests/services/hand/hardware/dynamixel_emulator.h"
+#include "tests/services/hand/hardware/leap_error_of.h"
 #include "tests/services/hand/joint_limits_text.h"
 
 namespace aurora::hand {
@@ -33,15 +34,6 @@ config::HandOptions Options(const std::string& device, const std::string& leap,
           " realtime_priority: 20 reply_timeout_ms: " + std::to_string(reply_timeout_ms) + " }\n",
       "hand_leap_test.pbtxt", &o);
   return o;
-}
-
-std::string ErrorOf(const config::HandOptions& o) {
-  try {
-    LeapHandBackend b(o, "hand_leap_test.pbtxt");
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
 }
 
 double Percentile(std::vector<double> v, double p) {
@@ -78,7 +70,7 @@ TEST(LeapReadModeTest, AutoFallsBackToSyncReadAndNamesTheOldFirmware) {
 TEST(LeapReadModeTest, ForcedFastSyncReadOnOldFirmwareStopsTheStartUpNamingTheServo) {
   testing::DynamixelEmulator emu;
   emu.SetFirmware(3, 41);
-  const std::string e = ErrorOf(Options(emu.device(), "read_mode: FAST_SYNC_READ"));
+  const std::string e = LeapErrorOf(Options(emu.device(), "read_mode: FAST_SYNC_READ"));
   EXPECT_THAT(e, HasSubstr("field 'leap.read_mode' FAST_SYNC_READ needs firmware v46"));
   EXPECT_THAT(e, HasSubstr("servo id 3 (joint 3 (index DIP), firmware v41)"));
   EXPECT_THAT(e, HasSubstr("the hand was not started"));

@@ -11,18 +11,13 @@
 #include <chrono>
 #include <cstring>
 
+#include "common/clock/clock.h"
 #include "services/hand/core/allegro_protocol.h"
 
 namespace aurora::hand::testing {
 namespace {
 
 namespace ag = allegro;
-
-int64_t SteadyUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 
 }  // namespace
 
@@ -94,14 +89,15 @@ std::array<int16_t, 16> AllegroEmulator::pwm() const {
 
 void AllegroEmulator::Run() {
   const int id = options_.hand_id;
-  int64_t last_us = SteadyUs();
+  int64_t last_us = clock::MonotonicUs();
   int64_t next_stream_us = last_us;
   while (!stop_) {
     int wait_ms = 1;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (on_ && period_ms_ > 0) {
-        wait_ms = static_cast<int>(std::max<int64_t>(0, (next_stream_us - SteadyUs()) / 1000));
+        wait_ms =
+            static_cast<int>(std::max<int64_t>(0, (next_stream_us - clock::MonotonicUs()) / 1000));
       }
     }
     pollfd p{fd_, POLLIN, 0};
@@ -114,7 +110,7 @@ void AllegroEmulator::Run() {
           std::lock_guard<std::mutex> lock(mutex_);
           if (cmd == ag::kSystemOn) {
             on_ = true;
-            next_stream_us = SteadyUs();
+            next_stream_us = clock::MonotonicUs();
           } else if (cmd == ag::kSystemOff) {
             on_ = false;
             ++off_frames_;
@@ -132,7 +128,7 @@ void AllegroEmulator::Run() {
         }
       }
     }
-    const int64_t now = SteadyUs();
+    const int64_t now = clock::MonotonicUs();
     std::lock_guard<std::mutex> lock(mutex_);
     const double dt_s = (now - last_us) * 1e-6;
     last_us = now;

@@ -15,6 +15,7 @@
 
 #include "common/clock/clock.h"
 #include "common/config/config_loader.h"
+#include "common/testing/hand_commands.h"
 #include "common/testing/service_fixture.h"
 #include "services/hand/core/gpio_tactile.h"
 #include "services/hand/hand_service.h"
@@ -26,12 +27,6 @@ namespace {
 using aurora::hand_command_t;
 using aurora::hand_state_t;
 using ::testing::HasSubstr;
-
-int64_t SteadyUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 
 const char* Env(const char* name) {
   const char* v = std::getenv(name);
@@ -67,8 +62,8 @@ config::GpioOptions Gpio(double debounce_ms = 50) {
 }
 
 bool WaitFor(const std::function<bool()>& done, double timeout_s) {
-  const int64_t end = SteadyUs() + static_cast<int64_t>(timeout_s * 1e6);
-  while (SteadyUs() < end) {
+  const int64_t end = clock::MonotonicUs() + static_cast<int64_t>(timeout_s * 1e6);
+  while (clock::MonotonicUs() < end) {
     if (done()) return true;
     std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
@@ -89,7 +84,7 @@ TEST_F(GpioVmTest, FsrLinesReachTheSnapshotAtTheSampleRate) {
   GpioTactile dut(Gpio(), "gpio_test.pbtxt");
   for (const int pattern : {0xA5C3, 0x0001, 0x8000, 0xFFFF, 0x0000}) {
     for (int i = 0; i < 16; ++i) ASSERT_TRUE(Pull(i, (pattern >> i) & 1));
-    const int64_t t0 = SteadyUs();
+    const int64_t t0 = clock::MonotonicUs();
     const bool seen = WaitFor(
         [&] {
           const GpioSnapshot s = dut.snapshot();
@@ -100,7 +95,8 @@ TEST_F(GpioVmTest, FsrLinesReachTheSnapshotAtTheSampleRate) {
         },
         0.5);
     EXPECT_TRUE(seen) << "pattern " << pattern;
-    std::printf("fsr pattern 0x%04X seen after %.1f ms\n", pattern, (SteadyUs() - t0) * 1e-3);
+    std::printf("fsr pattern 0x%04X seen after %.1f ms\n", pattern,
+                (clock::MonotonicUs() - t0) * 1e-3);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const double rate = dut.measured_rate_hz();
@@ -138,7 +134,7 @@ TEST_F(GpioVmTest, EstopTripsOnTheEdgeAndReleasesOnlyAfterTheDebounce) {
   GpioTactile dut(Gpio(100), "gpio_test.pbtxt");
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   ASSERT_FALSE(dut.snapshot().estop_engaged);
-  const int64_t t0 = SteadyUs();
+  const int64_t t0 = clock::MonotonicUs();
   ASSERT_TRUE(Pull(kEstop, false));
   ASSERT_TRUE(WaitFor([&] { return dut.snapshot().estop_engaged; }, 1.0));
   const GpioSnapshot s = dut.snapshot();
@@ -152,10 +148,10 @@ TEST_F(GpioVmTest, EstopTripsOnTheEdgeAndReleasesOnlyAfterTheDebounce) {
   std::this_thread::sleep_for(std::chrono::milliseconds(150));
   EXPECT_TRUE(dut.snapshot().estop_engaged);
   // Released for good.
-  const int64_t t1 = SteadyUs();
+  const int64_t t1 = clock::MonotonicUs();
   ASSERT_TRUE(Pull(kEstop, true));
   ASSERT_TRUE(WaitFor([&] { return !dut.snapshot().estop_engaged; }, 1.0));
-  const double released_ms = (SteadyUs() - t1) * 1e-3;
+  const double released_ms = (clock::MonotonicUs() - t1) * 1e-3;
   EXPECT_GE(released_ms, 100);
   EXPECT_LT(released_ms, 300);
   // Re-arm presses are counted edges.
@@ -221,13 +217,8 @@ class EstopServiceVmTest
     return text;
   }
   void Command(int64_t seq, int8_t axis) {
-    hand_command_t c{};
-    c.utime = clock::WallClockUtime();
-    c.seq = seq;
-    c.source = "planner";
-    c.axis = axis;
-    c.segment_duration_s = 20;
-    Publish(channels::kHandCommand, c);
+    Publish(channels::kHandCommand,
+            aurora::testing::PlannerCommand(clock::WallClockUtime(), seq, axis, 20));
   }
 };
 
@@ -255,13 +246,13 @@ TEST_F(EstopServiceVmTest, EstopStopsWithinOneTickAndHoldsUntilReleasedAndReArme
     ASSERT_TRUE(SpinUntil([&] { return dut_->mode() == HandMode::kRotating; }, 2.0))
         << "trial " << trial << ": " << dut_->safety().last_refusal();
     Spin(0.1);
-    const int64_t t0 = SteadyUs();
+    const int64_t t0 = clock::MonotonicUs();
     ASSERT_TRUE(Pull(kEstop, false));  // the e-stop pressed (the NC contact opens)
     ASSERT_TRUE(SpinUntil(
         [&] { return !states->empty() && states->back().mode == hand_state_t::MODE_ESTOP; }, 2.0))
         << "trial " << trial << " no ESTOP: mode " << ModeName(dut_->mode()) << " ("
         << dut_->safety().stop_reason() << ")";
-    line_to_state_ms.push_back((SteadyUs() - t0) * 1e-3);
+    line_to_state_ms.push_back((clock::MonotonicUs() - t0) * 1e-3);
     reader_to_stop_ms.push_back(dut_->last_estop_latency_us() * 1e-3);
     line_to_hold_ms.push_back((dut_->last_estop_stopped_steady_us() - t0) * 1e-3);
     EXPECT_EQ(dut_->mode(), HandMode::kEstop);
