@@ -40,22 +40,36 @@ struct Recording {
   int segments_done = 0;
 };
 
-// One episode: +z, then -x, then -y segments of 1 s each.
-Recording RunEpisode() {
-  const std::string dir = AURORA_TEST_CONFIG_DIR;
-  lcm::LCM lcm("memq://");
-  bus::EventLoop loop(&lcm);
-  bus::ServiceHost<hand::HandService, config::HandOptions> hand(&lcm, &loop, "hand",
-                                                                dir + "/hand_lockstep.pbtxt");
-  bus::ServiceHost<camera::CameraService, config::CameraOptions> camera(
-      &lcm, &loop, "camera", dir + "/camera_lockstep.pbtxt");
-  bus::ServiceHost<tracker::TrackerService, config::TrackerOptions> tracker(&lcm, &loop, "tracker",
-                                                                            dir + "/tracker.pbtxt");
-  bus::Bus planner(&lcm, bus::BusOptions{"planner", 3600, 1000});
-  Recording rec;
+// The rig in lockstep on one memq:// bus and one loop: the hand (the clock), the camera and
+// the tracker with `tracker_config` (a file of the test configs); the scripted planner's
+// schedule, +z, then -x, then -y.
+struct LockstepRig {
+  explicit LockstepRig(const std::string& tracker_config)
+      : hand(&lcm, &loop, "hand", Config("hand_lockstep.pbtxt")),
+        camera(&lcm, &loop, "camera", Config("camera_lockstep.pbtxt")),
+        tracker(&lcm, &loop, "tracker", Config(tracker_config)) {}
+  static std::string Config(const std::string& name) {
+    return std::string(AURORA_TEST_CONFIG_DIR) + "/" + name;
+  }
+
+  lcm::LCM lcm{"memq://"};
+  bus::EventLoop loop{&lcm};
+  bus::ServiceHost<hand::HandService, config::HandOptions> hand;
+  bus::ServiceHost<camera::CameraService, config::CameraOptions> camera;
+  bus::ServiceHost<tracker::TrackerService, config::TrackerOptions> tracker;
   const std::vector<int8_t> schedule = {aurora::hand_command_t::AXIS_POS_Z,
                                         aurora::hand_command_t::AXIS_NEG_X,
                                         aurora::hand_command_t::AXIS_NEG_Y};
+};
+
+// One episode: +z, then -x, then -y segments of 1 s each.
+Recording RunEpisode() {
+  LockstepRig rig("tracker.pbtxt");
+  lcm::LCM& lcm = rig.lcm;
+  bus::EventLoop& loop = rig.loop;
+  const std::vector<int8_t>& schedule = rig.schedule;
+  bus::Bus planner(&lcm, bus::BusOptions{"planner", 3600, 1000});
+  Recording rec;
   size_t next = 0;
   int64_t seq = 0;
   auto command = [&](int64_t utime) {
@@ -83,7 +97,7 @@ Recording RunEpisode() {
     }
   });
   loop.RunUntil([&] { return rec.segments_done >= 3; }, 60.0);
-  EXPECT_EQ(hand.status.CounterValue("lockstep_timeouts"), 0);
+  EXPECT_EQ(rig.hand.status.CounterValue("lockstep_timeouts"), 0);
   return rec;
 }
 
@@ -110,21 +124,13 @@ TEST(LockstepRigTest, TwoRunsOfOneSeededEpisodeGiveByteIdenticalCameraAndHandMes
 // The loop camera -> tracker -> fusion under the hand's clock with true poses: the fused
 // cloud lies on the cube and covers more of it with every segment.
 TEST(LockstepRigTest, TheFusedCloudOfTrueKeyframesLiesOnTheObjectAndGrows) {
-  const std::string dir = AURORA_TEST_CONFIG_DIR;
-  lcm::LCM lcm("memq://");
-  bus::EventLoop loop(&lcm);
-  bus::ServiceHost<hand::HandService, config::HandOptions> hand(&lcm, &loop, "hand",
-                                                                dir + "/hand_lockstep.pbtxt");
-  bus::ServiceHost<camera::CameraService, config::CameraOptions> camera(
-      &lcm, &loop, "camera", dir + "/camera_lockstep.pbtxt");
-  bus::ServiceHost<tracker::TrackerService, config::TrackerOptions> tracker(
-      &lcm, &loop, "tracker", dir + "/tracker_truth.pbtxt");
-  bus::ServiceHost<fusion::FusionService, config::FusionOptions> fusion(&lcm, &loop, "fusion",
-                                                                        dir + "/fusion.pbtxt");
+  LockstepRig rig("tracker_truth.pbtxt");
+  lcm::LCM& lcm = rig.lcm;
+  bus::EventLoop& loop = rig.loop;
+  const std::vector<int8_t>& schedule = rig.schedule;
+  bus::ServiceHost<fusion::FusionService, config::FusionOptions> fusion(
+      &lcm, &loop, "fusion", LockstepRig::Config("fusion.pbtxt"));
   bus::Bus planner(&lcm, bus::BusOptions{"planner", 3600, 1000});
-  const std::vector<int8_t> schedule = {aurora::hand_command_t::AXIS_POS_Z,
-                                        aurora::hand_command_t::AXIS_NEG_X,
-                                        aurora::hand_command_t::AXIS_NEG_Y};
   size_t next = 0;
   int64_t seq = 0, last_tick = -1;
   std::vector<aurora::point_cloud_t> clouds;
