@@ -94,7 +94,8 @@ TrackerService::TrackerService(const config::TrackerOptions& options,
       frames_lost_(context.status->Counter("frames_lost")),
       relocalisations_(context.status->Counter("relocalisations")),
       tracker_pool_keyframes_(context.status->Counter("tracker_pool_keyframes_added")),
-      tracker_pool_optimisations_(context.status->Counter("tracker_pool_optimisations")) {
+      tracker_pool_optimisations_(context.status->Counter("tracker_pool_optimisations")),
+      relocalisations_refused_(context.status->Counter("relocalisations_refused")) {
   mask_iou_median_permille_ = -1;
   mask_iou_p5_permille_ = -1;
   if (const std::string dir = config::RunDir(); !dir.empty()) {
@@ -115,6 +116,15 @@ TrackerService::TrackerService(const config::TrackerOptions& options,
     } else if (!error.empty()) {
       context_.status->ReportError(error + "; starting afresh");
     }
+  }
+  if (!options_.trace_file().empty()) {
+    trace_.open(options_.trace_file());
+    if (!trace_) {
+      throw config::ConfigError("tracker: trace_file " + options_.trace_file() +
+                                ": cannot be written");
+    }
+    trace_ << "seq,status,lost_reason,mask_px,mask_iou,components,kept_components,bridged,hand_px,"
+              "matches,inliers,residual_mm,rot_err_deg,trans_err_mm,keyframe,view_agreement\n";
   }
   if (options_.mask_source() == config::TrackerOptions::SEGMENTATION) {
     const sim::SimScene scene = sim::LoadSimScene(config::ResolveConfigPath(
@@ -153,6 +163,7 @@ void TrackerService::ResetEpisode() {
   keyframes_ = 0;
   pose_source_->Reset();
   if (segmentation_) segmentation_->Reset();
+  X_OtrueO_.reset();
   SaveCheckpoint(-1);
 }
 
@@ -315,7 +326,30 @@ std::optional<image::Mask8> TrackerService::FrameMask(
     const aurora::rgbd_frame_t& frame, const image::Depth16& depth,
     const std::optional<image::Mask8>& mask_true) {
   if (options_.mask_source() != config::TrackerOptions::SEGMENTATION) return mask_true;
-  return segmentation_->Segment(depth, JointsFor(frame));
+  return segmentation_->Segment(depth, JointsFor(frame), &segmentation_stats_);
+}
+
+void TrackerService::Trace(const aurora::object_pose_t& pose) {
+  const TrackResult* track = pose_source_->last_result();
+  if (!trace_.is_open()) return;
+  double rot_deg = -1, trans_mm = -1;
+  if (pose.has_truth && pose.status != aurora::object_pose_t::STATUS_LOST) {
+    const Eigen::Isometry3d X_CO = wire::FromLcm(pose.X_CO);
+    const Eigen::Isometry3d X_CO_true = wire::FromLcm(pose.X_CO_true);
+    if (!X_OtrueO_) X_OtrueO_ = X_CO_true.inverse() * X_CO;
+    const Eigen::Isometry3d E = X_CO_true.inverse() * X_CO * X_OtrueO_->inverse();
+    rot_deg = Eigen::AngleAxisd(E.linear()).angle() * 180 / M_PI;
+    trans_mm = 1e3 * E.translation().norm();
+  }
+  const SegmentationStats& s = segmentation_stats_;
+  char line[256];
+  std::snprintf(line, sizeof line, "%lld,%d,%d,%d,%.3f,%d,%d,%d,%d,%d,%d,%.2f,%.3f,%.2f,%d,%.3f\n",
+                static_cast<long long>(pose.frame_seq), pose.status, pose.lost_reason,
+                pose.visible_area_px, pose.mask_iou_true, s.components, s.kept_components,
+                s.bridged_components, s.hand_px, pose.tracker_matches, pose.tracker_inliers,
+                pose.tracker_residual_mm, rot_deg, trans_mm, pose.is_keyframe ? 1 : 0,
+                track != nullptr ? track->view_agreement : -1.0);
+  trace_ << line << std::flush;
 }
 
 void TrackerService::ObserveIoU(double iou) {
@@ -447,6 +481,7 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
     relocalisations_ = st.relocalisations;
     tracker_pool_keyframes_ = st.pool_keyframes_added;
     tracker_pool_optimisations_ = st.pool_optimisations;
+    relocalisations_refused_ = st.relocalisations_refused;
   }
   if (!X_CO) {
     pose.status = aurora::object_pose_t::STATUS_LOST;
@@ -493,6 +528,7 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
   }
   pose.num_keyframes = keyframe_filter_.keyframes();
   pose.processing_ms = static_cast<float>(1e3 * (clock::MonotonicSeconds() - t0));
+  Trace(pose);
   context_.bus->Publish(channels::kObjectPose, pose);
 }
 

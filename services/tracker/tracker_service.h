@@ -2,6 +2,7 @@
 
 #include <array>
 #include <deque>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <string>
@@ -93,6 +94,8 @@ class TrackerService {
   // state that goes with it says segment_done for a command not yet marked).
   bool AtSegmentEnd(const aurora::rgbd_frame_t& frame) const;
   void ObserveIoU(double iou);
+  // One line of options_.trace_file for `pose` (its figures and the last segmentation's).
+  void Trace(const aurora::object_pose_t& pose);
   // IoU at quantile `p` of the frames so far, in thousandths (-1: none).
   int64_t IoUQuantilePermille(double p) const;
 
@@ -113,6 +116,9 @@ class TrackerService {
   std::map<int32_t, aurora::keyframe_t> pool_;  // by keyframe id: the last ones sent
   std::unique_ptr<sim::HandModel> hand_model_;  // SEGMENTATION only
   std::unique_ptr<Segmentation> segmentation_;  // SEGMENTATION only
+  SegmentationStats segmentation_stats_;        // of the last frame segmented
+  std::ofstream trace_;                         // options_.trace_file (closed: none)
+  std::optional<Eigen::Isometry3d> X_OtrueO_;   // the trace's alignment (its first pose)
   int64_t segment_end_keyframed_seq_ = -1;      // the command whose segment end was marked
   std::deque<HandJoints> hand_states_;          // the latest, oldest first
   std::array<int64_t, 1001> iou_histogram_{};   // frames by IoU in thousandths
@@ -144,6 +150,7 @@ class TrackerService {
   int64_t& relocalisations_;
   int64_t& tracker_pool_keyframes_;
   int64_t& tracker_pool_optimisations_;
+  int64_t& relocalisations_refused_;  // by the view check
 };
 
 }  // namespace aurora::tracker

@@ -263,6 +263,7 @@ struct FeatureTracker::Impl {
     initialised = false;
     lost = false;
     have_prev = false;
+    have_lost_velocity = false;
     frame_index = 0;
   }
 
@@ -303,6 +304,11 @@ struct FeatureTracker::Impl {
   // The pool cross-check (min_keyframe_agreement): true when the nearest keyframe's
   // ratio-test matches that agree with some rigid motion agree with X_CO too.
   bool AgreesWithNearestKeyframe(const View& cur, const Iso3& X_CO, std::mt19937_64* rng) const;
+  // The view check of a relocalised pose (relocalise_min_view_agreement): the share of the
+  // nearest keyframes' camera-facing map points, moved by X_CO, that land on the mask at the
+  // frame's depth, of those not hidden by something nearer. -1: no point to judge by.
+  double ViewAgreement(const FrameImages& img, const config::CameraModel& k,
+                       const Iso3& X_CO) const;
   std::vector<const View*> NearestKeyframes(const Eigen::Matrix3d& R_CO, int n) const;
   void MaybeAddKeyframe(const FrameImages& img, View* cur, TrackResult* r,
                         FeatureTrackerStats* stats);
@@ -337,6 +343,10 @@ struct FeatureTracker::Impl {
   Iso3 X_CO_prev = Iso3::Identity();
   Iso3 X_CO_prev2 = Iso3::Identity();
   bool have_velocity = false;
+  // The velocity (X_CO(t) X_CO(t-1)^-1) at the last tracked frame, carried on through a loss
+  // (relocalise_extrapolate).
+  Iso3 V_lost = Iso3::Identity();
+  bool have_lost_velocity = false;
   int frames_since_tracked = 0;  // lost frames since the last tracked one
   int64_t pool_updates_refused = 0;
   int64_t frame_index = 0;
@@ -629,6 +639,29 @@ int FeatureTracker::Impl::RefineFrame(const std::vector<Corr>& inliers,
     cur->T_OC = FromBlock(d) * cur->T_OC;
   }
   return dense;
+}
+
+double FeatureTracker::Impl::ViewAgreement(const FrameImages& img, const config::CameraModel& k,
+                                           const Iso3& X_CO) const {
+  const double tol = opt.view_depth_tolerance_m();
+  int agree = 0, judged = 0;
+  for (const View* kf : NearestKeyframes(X_CO.linear(), opt.view_keyframes())) {
+    const Iso3 X_CK = X_CO * kf->T_OC;  // the keyframe's camera in the current camera
+    for (const DensePoint& d : kf->map_points) {
+      const Vec3 p = X_CK * d.p;
+      const Vec3 n = X_CK.linear() * d.n;
+      if (p.z() <= 1e-3 || n.dot(p) >= 0) continue;  // behind the camera, or facing away
+      const int u = static_cast<int>(std::floor(k.fx_px * p.x() / p.z() + k.cx_px));
+      const int v = static_cast<int>(std::floor(k.fy_px * p.y() / p.z() + k.cy_px));
+      const double z = img.Z(u, v);
+      const bool in_mask = img.InMask(u, v);
+      // Hidden: something not the object's (a finger) nearer than the point.
+      if (!in_mask && z > 0 && z < p.z() - tol) continue;
+      ++judged;
+      if (in_mask && z > 0 && std::abs(z - p.z()) <= tol) ++agree;
+    }
+  }
+  return judged == 0 ? -1 : static_cast<double>(agree) / judged;
 }
 
 std::vector<const View*> FeatureTracker::Impl::NearestKeyframes(const Eigen::Matrix3d& R_CO,
@@ -981,6 +1014,10 @@ TrackResult FeatureTracker::Impl::Track(const TrackerInput& in, FeatureTrackerSt
       ++frames_since_tracked;
     }
     // `prev` stays: the last tracked frame, a reference for the relocalisation.
+    if (have_velocity) {
+      V_lost = X_CO_prev * X_CO_prev2.inverse();
+      have_lost_velocity = true;
+    }
     have_velocity = false;
     return r;
   };
@@ -1061,6 +1098,21 @@ TrackResult FeatureTracker::Impl::Track(const TrackerInput& in, FeatureTrackerSt
     }
     frame_corrs = std::move(corrs);
   }
+  if (!ok && lost && opt.relocalise_extrapolate() && have_lost_velocity) {
+    // Where the hand has turned it since: the last velocity carried on over the lost frames.
+    Iso3 X_on = X_CO_prev;
+    for (int i = 0; i <= std::min(frames_since_tracked, 30); ++i) X_on = V_lost * X_on;
+    std::vector<Corr> corrs;
+    for (const View* k : NearestKeyframes(X_on.linear(), opt.frame_keyframes())) {
+      MatchGated(cur, *k, X_on, 2 * opt.match_gate_m(), &corrs);
+    }
+    if (have_prev) MatchGated(cur, prev, X_on, 2 * opt.match_gate_m(), &corrs);
+    r.matches = static_cast<int>(corrs.size());
+    ok = Ransac(corrs, opt.relocalise_ransac_iterations(), &rng, &X_CO, &inliers) &&
+         static_cast<int>(inliers.size()) >= opt.relocalise_near_min_inliers();
+    relocalised = ok;
+    if (ok) frame_corrs = corrs;
+  }
   if (!ok && lost) {
     // Seen again where it was lost (the common case: a finger passed, the mask failed): the
     // keyframes nearest the last tracked pose, a gate three times as wide around it.
@@ -1128,10 +1180,13 @@ TrackResult FeatureTracker::Impl::Track(const TrackerInput& in, FeatureTrackerSt
   constexpr double kMaxLostJumps = 3;
   constexpr double kLostRotationPerFrameDeg = 2;
   const auto max_translation_m = [&](double n) {
-    return std::min(n, kMaxLostJumps) * opt.max_jump_translation_m();
+    return (opt.hold_lost_motion() ? std::min(n, kMaxLostJumps) : n) * opt.max_jump_translation_m();
   };
   const auto max_rotation_rad = [&](double n) {
-    return (opt.max_jump_rotation_deg() + (n - 1) * kLostRotationPerFrameDeg) * kDegToRad;
+    return (opt.hold_lost_motion()
+                ? opt.max_jump_rotation_deg() + (n - 1) * kLostRotationPerFrameDeg
+                : n * opt.max_jump_rotation_deg()) *
+           kDegToRad;
   };
   auto plausible = [&](const Iso3& X) {
     const Iso3& ref = lost ? X_CO_prev : X_pred;
@@ -1168,6 +1223,17 @@ TrackResult FeatureTracker::Impl::Track(const TrackerInput& in, FeatureTrackerSt
         if (why == LostReason::kNone && !plausible(X_CO)) why = LostReason::kLargeResidual;
         relocalised = relocalised || why == LostReason::kNone;
       }
+    }
+  }
+  // (Computed for every frame that passed so far, for the trace; it decides relocalised ones.)
+  if (why == LostReason::kNone && opt.relocalise_min_view_agreement() > 0) {
+    r.view_agreement = ViewAgreement(img, in.camera, X_CO);
+  }
+  if (why == LostReason::kNone && (relocalised || lost) &&
+      opt.relocalise_min_view_agreement() > 0) {
+    if (r.view_agreement < opt.relocalise_min_view_agreement()) {
+      ++stats->relocalisations_refused;
+      why = LostReason::kLargeResidual;
     }
   }
   if (why != LostReason::kNone) return finish_lost(why);

@@ -44,7 +44,10 @@ struct TrackResult {
   int matches = 0;            // correspondences that passed the 3D gate (or the ratio test)
   int inliers = 0;            // of those, within ransac_inlier_m after the optimisation
   double residual_rms_m = 0;  // rms point-to-point distance of the inliers
-  int dense_residuals = 0;    // dense point-to-plane associations in the last solve
+  // A relocalised pose's agreement with the view (relocalise_min_view_agreement; -1: not
+  // checked).
+  double view_agreement = -1;
+  int dense_residuals = 0;  // dense point-to-plane associations in the last solve
   bool pool_keyframe_added = false;
   int pool_keyframes = 0;
   // Times are CPU time of the calling thread (ms).
@@ -69,6 +72,9 @@ struct FeatureTrackerStats {
   // Joint pool optimisations whose update was refused (it moved a keyframe past the jump
   // bounds): the pool kept its poses.
   int64_t pool_updates_refused = 0;
+  // Relocalised poses refused by the view check (relocalise_min_view_agreement): the frame
+  // stays lost. Accepted ones are counted in relocalisations.
+  int64_t relocalisations_refused = 0;
 };
 
 // The CAD-free tracker (BundleTrack-class, on one CPU core). Per frame:

@@ -67,6 +67,9 @@ void Segmentation::BackProjectIntoWorkspace(const image::Depth16& depth,
       }
     }
     keep_.assign(rays_W_.size(), 0);
+    removed_.assign(rays_W_.size(), 0);
+    bridge_dist_.assign(rays_W_.size(), -1);
+    bridge_z_.assign(rays_W_.size(), 0);
     p_W_.resize(rays_W_.size());
     labels_.assign(rays_W_.size(), 0);
   }
@@ -77,6 +80,7 @@ void Segmentation::BackProjectIntoWorkspace(const image::Depth16& depth,
       const size_t i = static_cast<size_t>(v) * w + u;
       keep_[i] = 0;
       labels_[i] = 0;
+      removed_[i] = 0;
       if (depth.data[i] == 0) continue;
       ++stats->valid_px;
       const Eigen::Vector3f p = p_WC + (1e-3f * depth.data[i]) * rays_W_[i];
@@ -121,6 +125,7 @@ void Segmentation::RemoveHand(const sim::JointVector& q, double margin_m, int wi
         const Eigen::Vector3f p_B = l.R_BW * p + l.p_BW;
         if ((p_B.cwiseAbs() - l.half).cwiseMax(0.f).squaredNorm() <= margin2) {
           keep_[i] = 0;
+          removed_[i] = 1;
           ++stats->hand_px;
           break;
         }
@@ -150,7 +155,10 @@ void Segmentation::RemoveFlyingPixels(const image::Depth16& depth, double jump_m
       }
     }
   }
-  for (const size_t i : flying_) keep_[i] = 0;
+  for (const size_t i : flying_) {
+    keep_[i] = 0;
+    removed_[i] = 1;
+  }
   stats->flying_px += static_cast<int>(flying_.size());
 }
 
@@ -194,6 +202,68 @@ std::vector<Segmentation::Component> Segmentation::LabelComponents(const image::
     }
   }
   return components;
+}
+
+// Step 4c: a finger across the object splits it into pieces, of which the previous mask may
+// overlap only some (a piece coming out from behind the finger overlaps none). From the kept
+// components' pixels, a breadth-first walk through removed pixels (the hand's and flying
+// ones) of at most bridge_px steps; a component it reaches whose depth there is within
+// bridge_depth_m of the depth where the walk left the kept one is kept, and walked from in
+// the next round. Returns the number of components it kept.
+int Segmentation::BridgeAcrossHand(const image::Depth16& depth,
+                                   const std::vector<Component>& components,
+                                   std::vector<bool>* keep) {
+  const config::SegmentationOptions& o = options_;
+  const int w = depth.width;
+  const uint16_t* z = depth.data.data();
+  const int max_dz_mm = static_cast<int>(std::lround(1e3 * o.bridge_depth_m()));
+  const auto kept = [&](size_t i) { return labels_[i] != 0 && (*keep)[labels_[i] - 1]; };
+  int bridged = 0;
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (int v = roi_.v0; v < roi_.v1; ++v) {
+      for (int u = roi_.u0; u < roi_.u1; ++u) bridge_dist_[static_cast<size_t>(v) * w + u] = -1;
+    }
+    std::vector<size_t> queue;
+    const auto neighbours = [&](size_t i, auto&& f) {
+      const int u = static_cast<int>(i % w), v = static_cast<int>(i / w);
+      if (u > roi_.u0) f(i - 1);
+      if (u + 1 < roi_.u1) f(i + 1);
+      if (v > roi_.v0) f(i - w);
+      if (v + 1 < roi_.v1) f(i + w);
+    };
+    for (int v = roi_.v0; v < roi_.v1; ++v) {
+      for (int u = roi_.u0; u < roi_.u1; ++u) {
+        const size_t i = static_cast<size_t>(v) * w + u;
+        if (!kept(i)) continue;
+        neighbours(i, [&](size_t j) {
+          if (removed_[j] && bridge_dist_[j] < 0) {
+            bridge_dist_[j] = 1;
+            bridge_z_[j] = z[i];
+            queue.push_back(j);
+          }
+        });
+      }
+    }
+    for (size_t head = 0; head < queue.size(); ++head) {
+      const size_t i = queue[head];
+      neighbours(i, [&](size_t j) {
+        if (labels_[j] != 0 && !(*keep)[labels_[j] - 1]) {
+          const Component& c = components[labels_[j] - 1];
+          if (c.size_px >= o.min_component_px() && std::abs(z[j] - bridge_z_[i]) <= max_dz_mm) {
+            (*keep)[labels_[j] - 1] = true;
+            ++bridged;
+            grew = true;
+          }
+        } else if (removed_[j] && bridge_dist_[j] < 0 && bridge_dist_[i] < o.bridge_px()) {
+          bridge_dist_[j] = bridge_dist_[i] + 1;
+          bridge_z_[j] = bridge_z_[i];
+          queue.push_back(j);
+        }
+      });
+    }
+  }
+  return bridged;
 }
 
 void ValidateSegmentationOptions(const config::SegmentationOptions& o) {
@@ -260,6 +330,10 @@ image::Mask8 Segmentation::Segment(const image::Depth16& depth, const sim::Joint
       if (comp.size_px < o.min_component_px()) continue;
       if ((comp.Centroid_W() - centre_W).norm() <= o.start_radius_m()) keep[k] = true;
     }
+  }
+
+  if (o.bridge_px() > 0 && std::find(keep.begin(), keep.end(), true) != keep.end()) {
+    stats.bridged_components = BridgeAcrossHand(depth, components, &keep);
   }
 
   image::Mask8 mask;

@@ -18,6 +18,7 @@ struct SegmentationStats {
   int flying_px = 0;     // of the rest, at a depth discontinuity
   int components = 0;    // connected components of at least min_component_px
   int kept_components = 0;
+  int bridged_components = 0;  // of those, kept because they were bridged across the hand
   int object_px = 0;           // the mask's pixels
   bool from_previous = false;  // chosen by overlap with the previous mask (else: the start rule)
 };
@@ -58,6 +59,8 @@ class Segmentation {
   void RemoveHand(const sim::JointVector& q, double margin_m, int width, SegmentationStats* stats);
   void RemoveFlyingPixels(const image::Depth16& depth, double jump_m, SegmentationStats* stats);
   std::vector<Component> LabelComponents(const image::Depth16& depth, double jump_m);
+  int BridgeAcrossHand(const image::Depth16& depth, const std::vector<Component>& components,
+                       std::vector<bool>* keep);
 
   const config::SegmentationOptions options_;
   const config::CameraModel camera_;
@@ -70,6 +73,9 @@ class Segmentation {
   // (valid where a candidate), its component label.
   std::vector<Eigen::Vector3f> rays_W_;
   std::vector<uint8_t> keep_;
+  std::vector<uint8_t> removed_;    // removed as the hand's or as a flying pixel
+  std::vector<int> bridge_dist_;    // BridgeAcrossHand's steps (-1: not reached this round)
+  std::vector<uint16_t> bridge_z_;  // the depth where the step's path left a kept component
   std::vector<Eigen::Vector3f> p_W_;
   std::vector<int> labels_;
   std::vector<size_t> flying_, stack_;

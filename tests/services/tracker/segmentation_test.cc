@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <string>
+
 #include "common/config/config_loader.h"
 #include "services/tracker/testing/synthetic_depth_scene.h"
 
@@ -148,6 +151,74 @@ TEST_F(SegmentationTest, FollowsTheComponentOfThePreviousMask) {
   const image::Mask8 fresh = dut_->Segment(second.depth, q, &stats);
   EXPECT_FALSE(stats.from_previous);
   EXPECT_GT(Count(fresh), Count(m1));
+}
+
+// A finger across the object splits its image into pieces; a piece the last mask did not see
+// (here: hidden in the first frame by a depth dropout beyond a row or column of the image) is
+// kept only when it is bridged across the hand (bridge_px), and nothing of the hand comes
+// with it.
+TEST_F(SegmentationTest, JoinsPiecesThatAFingerSplitsApart) {
+  // The object: a 2 cm sphere 3 cm behind a finger link as the camera sees it (the first link
+  // whose image splits it into pieces).
+  const sim::JointVector q = hand_.HoldJoints();
+  const std::vector<sim::Box> links = hand_.Links(q);
+  SyntheticFrame f;
+  for (size_t k = 1; k < links.size(); ++k) {
+    const Eigen::Vector3d c = links[k].X_WB.translation();
+    const Eigen::Vector3d behind = c + 0.03 * (c - rig_.X_WC.translation()).normalized();
+    f = RenderSyntheticFrame(rig_, {Sphere{behind, 0.02, true}}, links);
+    Make();
+    SegmentationStats stats;
+    dut_->Segment(f.depth, q, &stats);
+    if (stats.components >= 2) break;
+  }
+  const int w = f.depth.width;
+  // The first frame without the object's pixels whose row (by_row) or column is >= `split`.
+  const auto first_frame = [&](bool by_row, int split) {
+    image::Depth16 d = f.depth;
+    for (size_t i = 0; i < d.data.size(); ++i) {
+      const int c = by_row ? static_cast<int>(i / w) : static_cast<int>(i % w);
+      if (c >= split && f.mask_true.data[i] != 0) d.data[i] = 0;
+    }
+    return d;
+  };
+  const auto second_mask = [&](const std::string& text, bool by_row, int split,
+                               SegmentationStats* stats) {
+    Make(text);
+    dut_->Segment(first_frame(by_row, split), q);
+    return dut_->Segment(f.depth, q, stats);
+  };
+  // A row or column beyond which a piece is lost without the bridge.
+  Make();
+  const double whole = MaskIoU(dut_->Segment(f.depth, q), f.mask_true);  // the start rule's
+  bool by_row = false;
+  int split = -1;
+  SegmentationStats off_stats;
+  for (const bool row : {false, true}) {
+    const int n = row ? f.depth.height : w;
+    for (int c = 0; c < n && split < 0; c += 2) {
+      const image::Mask8 m = second_mask("", row, c, &off_stats);
+      if (Count(m) > 0 && MaskIoU(m, f.mask_true) < whole - 0.2) {
+        by_row = row;
+        split = c;
+      }
+    }
+  }
+  ASSERT_GE(split, 0) << "no finger link splits the object";
+  const image::Mask8 off = second_mask("", by_row, split, &off_stats);
+  SegmentationStats on_stats;
+  const image::Mask8 on = second_mask("bridge_px: 40", by_row, split, &on_stats);
+  EXPECT_GE(off_stats.components, 2);
+  EXPECT_EQ(off_stats.bridged_components, 0);
+  EXPECT_GE(on_stats.bridged_components, 1);
+  EXPECT_NEAR(MaskIoU(on, f.mask_true), whole, 0.01);
+  EXPECT_GT(MaskIoU(on, f.mask_true), MaskIoU(off, f.mask_true) + 0.1);
+  EXPECT_EQ(Overlap(on, f.hand_true), 0);
+  EXPECT_EQ(Count(on) - Overlap(on, f.mask_true), 0) << "nothing but the object";
+  // A bridge shorter than the finger's width in pixels joins nothing.
+  SegmentationStats short_stats;
+  second_mask("bridge_px: 1", by_row, split, &short_stats);
+  EXPECT_EQ(short_stats.bridged_components, 0);
 }
 
 TEST_F(SegmentationTest, DepthOfAnotherSizeIsRefusedWithBothSizes) {
