@@ -355,6 +355,34 @@ TEST(FeatureTrackerTest, DeclaresLossWhileTheMaskIsEmptyAndRelocalisesAfter) {
   EXPECT_LE(Quantile(run.errors.trans_mm, 1.0), 5.0);
 }
 
+// relocalise_min_view_agreement: the relocalised pose after the loss above is checked against
+// the view (the nearest keyframes' points moved by it land on the mask at the frame's depth):
+// the right pose agrees and is accepted; with a bar above what it reaches it is refused and
+// the frame stays lost (no keyframe from it).
+TEST(FeatureTrackerTest, RelocalisedPoseIsCheckedAgainstTheView) {
+  SimSequenceOptions so;
+  so.segments = {{sim::Axis::kPosZ, 2}};
+  const auto hide = [](int i, image::Mask8* m) {
+    if (i >= 40 && i < 55) std::fill(m->data.begin(), m->data.end(), 0);
+  };
+  const TrackRun run = TrackSequence(so, "relocalise_min_view_agreement: 0.6", hide);
+  Report("cube +z, no mask for frames 40-54, view check 0.6", run);
+  ASSERT_EQ(run.results[55].status, TrackStatus::kRecovered);
+  const double agreement = run.results[55].view_agreement;
+  EXPECT_GE(agreement, 0.6);
+  EXPECT_LE(agreement, 1.0);
+  EXPECT_EQ(run.stats.relocalisations, 1);
+  EXPECT_EQ(run.stats.relocalisations_refused, 0);
+  EXPECT_LE(Quantile(run.errors.rot_deg, 1.0), 5.0);
+  ASSERT_LT(agreement, 0.99);
+  const TrackRun strict = TrackSequence(so, "relocalise_min_view_agreement: 0.99", hide);
+  EXPECT_EQ(strict.results[55].status, TrackStatus::kLost);
+  EXPECT_EQ(strict.results[55].lost_reason, LostReason::kLargeResidual);
+  EXPECT_FALSE(strict.results[55].pool_keyframe_added);
+  EXPECT_GE(strict.stats.relocalisations_refused, 1);
+  EXPECT_GT(strict.lost, run.lost);
+}
+
 TEST(FeatureTrackerTest, TexturelessVariantIsReported) {
   // Uniform albedo: only shading edges and the dense depth term are left. Expected to
   // degrade; this reports how much and asks only that frames it calls tracked are not wild.
