@@ -333,8 +333,11 @@ void TrackerService::Trace(const aurora::object_pose_t& pose) {
   const TrackResult* track = pose_source_->last_result();
   if (!trace_.is_open()) return;
   double rot_deg = -1, trans_mm = -1;
-  if (pose.has_truth && pose.status != aurora::object_pose_t::STATUS_LOST) {
-    const Eigen::Isometry3d X_CO = wire::FromLcm(pose.X_CO);
+  const bool refused = track != nullptr && track->view_refused;
+  if (pose.has_truth && (pose.status != aurora::object_pose_t::STATUS_LOST || refused) &&
+      (X_OtrueO_ || !refused)) {
+    // A pose the view check refused: its error (the frame is lost).
+    const Eigen::Isometry3d X_CO = refused ? track->X_CO_refused : wire::FromLcm(pose.X_CO);
     const Eigen::Isometry3d X_CO_true = wire::FromLcm(pose.X_CO_true);
     if (!X_OtrueO_) X_OtrueO_ = X_CO_true.inverse() * X_CO;
     const Eigen::Isometry3d E = X_CO_true.inverse() * X_CO * X_OtrueO_->inverse();

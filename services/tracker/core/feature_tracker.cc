@@ -1233,6 +1233,8 @@ TrackResult FeatureTracker::Impl::Track(const TrackerInput& in, FeatureTrackerSt
       opt.relocalise_min_view_agreement() > 0) {
     if (r.view_agreement < opt.relocalise_min_view_agreement()) {
       ++stats->relocalisations_refused;
+      r.view_refused = true;
+      r.X_CO_refused = X_CO;
       why = LostReason::kLargeResidual;
     }
   }

@@ -47,6 +47,9 @@ struct TrackResult {
   // A relocalised pose's agreement with the view (relocalise_min_view_agreement; -1: not
   // checked).
   double view_agreement = -1;
+  // The pose the view check refused (diagnostics; valid when view_refused).
+  bool view_refused = false;
+  Eigen::Isometry3d X_CO_refused = Eigen::Isometry3d::Identity();
   int dense_residuals = 0;  // dense point-to-plane associations in the last solve
   bool pool_keyframe_added = false;
   int pool_keyframes = 0;
