@@ -38,6 +38,9 @@ struct StepRollout {
 
 // What an episode produced, from its data-path messages alone (so a live run, a recorded log
 // and a replay give the same record for the same messages).
+// How fusion's status begins the reason when it answers a STOP with an empty mesh.
+inline constexpr const char* kFusionNoMeshPrefix = "no mesh at the episode's end: ";
+
 struct EpisodeRecord {
   bool finished = false;  // the mesh came out (before the wall-clock limit)
   double wall_s = 0;
@@ -45,6 +48,7 @@ struct EpisodeRecord {
   mesh::ObjectModel truth;        // filled by the caller (the scene file)
   aurora::point_cloud_t cloud{};  // the final fused cloud
   aurora::mesh_t mesh{};          // the final mesh
+  std::string fusion_no_mesh;     // fusion's reason when it could not mesh (its status), or ""
   std::vector<aurora::plan_record_t> plans;
   std::vector<double> plan_t_s;  // rig time of each plan's cloud since the start
   // The fused cloud as it stood at each whole second of rig time, 0 .. budget: the latest

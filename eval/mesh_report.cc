@@ -103,9 +103,12 @@ MeshEvaluation EvaluateMeshes(const EpisodeRecord& r, const config::MeshingOptio
   } else if (!e.has_mesh) {
     try {
       fusion::CheckHasSurface(AsFused(cloud));
-      e.no_mesh_reason = r.finished ? "fusion sent an empty mesh"
-                                    : "no mesh came (the episode did not end with a STOP in "
-                                      "time, or fusion could not mesh)";
+      e.no_mesh_reason = !r.finished ? "no mesh came (the episode did not end with a STOP in "
+                                       "time, or fusion could not mesh)"
+                         : r.fusion_no_mesh.empty()
+                             ? "fusion sent an empty mesh"
+                             : "fusion sent an empty mesh: " +
+                                   r.fusion_no_mesh.substr(std::string(kFusionNoMeshPrefix).size());
     } catch (const std::invalid_argument& ex) {
       e.no_mesh_reason = ex.what();
     }

@@ -106,7 +106,8 @@ FusionService::FusionService(const config::FusionOptions& options,
       keyframes_through_(context.status->Counter("keyframes_through")),
       clouds_resent_(context.status->Counter("clouds_resent")),
       meshes_resent_(context.status->Counter("meshes_resent")),
-      keyframes_of_earlier_episode_(context.status->Counter("keyframes_of_earlier_episode")) {
+      keyframes_of_earlier_episode_(context.status->Counter("keyframes_of_earlier_episode")),
+      meshes_empty_(context.status->Counter("meshes_empty")) {
   context_.bus->Subscribe<aurora::keyframe_t>(
       channels::kKeyframe, [this](const aurora::keyframe_t& kf) { OnKeyframe(kf); });
   context_.bus->Subscribe<aurora::episode_control_t>(
@@ -204,6 +205,15 @@ void FusionService::OnEpisode(const aurora::episode_control_t& control) {
     context_.bus->Publish(channels::kMesh, *mesh_);
   } catch (const std::invalid_argument& e) {
     context_.status->ReportError(std::string("no mesh at the episode's end: ") + e.what());
+    // The STOP is still answered, with an empty mesh (the status says why): the planner and
+    // a runner waiting for the episode's mesh end the episode instead of waiting for one
+    // that cannot come. Repeated STOPs get the same answer.
+    ++meshes_empty_;
+    context_.status->PublishNow();  // the reason on the bus before the empty mesh
+    mesh_ = aurora::mesh_t{};
+    mesh_->utime = last_utime_;
+    mesh_keyframes_ = fusion_.keyframes();
+    context_.bus->Publish(channels::kMesh, *mesh_);
   }
 }
 

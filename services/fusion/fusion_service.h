@@ -27,7 +27,8 @@ aurora::mesh_t ToLcm(const MeshResult& mesh, int64_t utime);
 // The fusion service: integrates each keyframe (AURORA_KEYFRAME) and publishes the fused
 // cloud in the object frame on AURORA_FUSED_CLOUD, stamped with the keyframe's utime (the
 // planner knows from it that fusion has caught up). An episode START (AURORA_EPISODE) starts
-// a new cloud; a STOP extracts the final mesh and publishes it on AURORA_MESH.
+// a new cloud; a STOP extracts the final mesh and publishes it on AURORA_MESH (an empty one,
+// with the reason in the status, when the cloud cannot be meshed).
 // Each keyframe id is integrated once (repeats are counted and dropped); the cloud says which
 // keyframes it holds (keyframes_through: all ids below it). Keyframes the tracker announced on
 // its poses (num_keyframes) but that never came are asked for again on
@@ -80,6 +81,7 @@ class FusionService {
   int64_t& clouds_resent_;
   int64_t& meshes_resent_;
   int64_t& keyframes_of_earlier_episode_;
+  int64_t& meshes_empty_;  // STOPs answered with an empty mesh: the cloud could not be meshed
 };
 
 }  // namespace aurora::fusion

@@ -273,5 +273,33 @@ TEST_F(FusionServiceBusTest, AnEpisodeStartBeginsANewCloudAndLeavesOlderKeyframe
   EXPECT_TRUE(requests->empty());
 }
 
+// A STOP whose cloud cannot be meshed (here: no keyframe at all) is answered with an empty
+// mesh, so that the planner and a runner waiting for the episode's mesh end it; the status
+// says why. A repeated STOP gets the same answer without meshing again.
+TEST_F(FusionServiceBusTest, AStopWithNothingToMeshIsAnsweredWithAnEmptyMesh) {
+  auto meshes = Capture<aurora::mesh_t>(channels::kMesh);
+  Start("voxel_size_m: 0.002\n");
+  aurora::episode_control_t stop{};
+  stop.utime = 2000;
+  stop.command = aurora::episode_control_t::COMMAND_STOP;
+  Publish(channels::kEpisode, stop);
+  ASSERT_TRUE(SpinUntil([&] { return meshes->size() == 1; }));
+  EXPECT_EQ(meshes->front().num_vertices, 0);
+  EXPECT_EQ(meshes->front().num_triangles, 0);
+  EXPECT_FALSE(meshes->front().watertight);
+  EXPECT_EQ(status_->CounterValue("meshes_empty"), 1);
+  EXPECT_EQ(status_->CounterValue("meshes"), 0);
+  Publish(channels::kEpisode, stop);
+  ASSERT_TRUE(SpinUntil([&] { return meshes->size() == 2; }));
+  EXPECT_EQ(status_->CounterValue("meshes_empty"), 1);
+  EXPECT_EQ(status_->CounterValue("meshes_resent"), 1);
+  // Once there is something to mesh, a STOP meshes it.
+  for (int32_t id = 0; id < 3; ++id) Publish(channels::kKeyframe, PatchKeyframe(id, 550 + 5 * id));
+  ASSERT_TRUE(SpinUntil([&] { return status_->CounterValue("keyframes_through") == 3; }));
+  Publish(channels::kEpisode, stop);
+  ASSERT_TRUE(SpinUntil([&] { return meshes->size() == 3; }));
+  EXPECT_EQ(status_->CounterValue("meshes") + status_->CounterValue("meshes_empty"), 2);
+}
+
 }  // namespace
 }  // namespace aurora::fusion
