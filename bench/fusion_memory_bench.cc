@@ -5,17 +5,15 @@
 // tuned as every service main tunes it. After each episode's mesh it prints the heap in use
 // (mallinfo2), the heap's size and the process RSS: a leak shows as in-use growing episode after
 // episode; an allocator's high water as RSS growing while in-use does not.
-#include <malloc.h>
-
 #include <algorithm>
 #include <cstdio>
-#include <fstream>
 #include <lcm/lcm-cpp.hpp>
 #include <string>
 
 #include "aurora/episode_control_t.hpp"
 #include "aurora/keyframe_t.hpp"
 #include "bench/bench_json.h"
+#include "bench/memory_figures.h"
 #include "common/bus/allocator_tuning.h"
 #include "common/config/config_loader.h"
 #include "common/image/image.h"
@@ -24,28 +22,8 @@
 #include "services/fusion/fusion_service.h"
 #include "tools/flags.h"
 
-namespace {
-
-double RssMb() {
-  std::ifstream status("/proc/self/status");
-  std::string line;
-  while (std::getline(status, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
-  }
-  return -1;
-}
-
-struct Heap {
-  double in_use_mb, arena_mb;
-};
-
-Heap HeapNow() {
-  const struct mallinfo2 m = mallinfo2();
-  return {(static_cast<double>(m.uordblks) + static_cast<double>(m.hblkhd)) / 1048576.0,
-          static_cast<double>(m.arena) / 1048576.0};
-}
-
-}  // namespace
+using aurora::bench::HeapNow;
+using aurora::bench::RssMb;
 
 int main(int argc, char** argv) {
   CLI::App app{"fusion's memory over the episodes of a recorded session"};
@@ -97,7 +75,7 @@ int main(int argc, char** argv) {
               fusion.Cloud(), fusion.kept_keyframes(), options.meshing());
           last_mesh = aurora::fusion::ToLcm(mesh, e->timestamp);
           ++episodes;
-          const Heap heap = HeapNow();
+          const aurora::bench::Heap heap = HeapNow();
           const double rss = RssMb();
           std::printf("%4d %8d %8zu %10.1f %10.1f %14.1f %12.1f\n", episodes, fusion.keyframes(),
                       fusion.size(), heap.in_use_mb, heap.arena_mb, start_rss, rss);

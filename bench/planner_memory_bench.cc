@@ -6,11 +6,8 @@
 // use (mallinfo2), RSS at START and the episode's peak RSS (sampled after every plan), as many
 // times through as --repeat says: a leak shows as the same episode needing more in a later
 // pass; an episode's content as the same figure in every pass.
-#include <malloc.h>
-
 #include <algorithm>
 #include <cstdio>
-#include <fstream>
 #include <lcm/lcm-cpp.hpp>
 #include <string>
 
@@ -19,6 +16,7 @@
 #include "aurora/plan_record_t.hpp"
 #include "aurora/point_cloud_t.hpp"
 #include "bench/bench_json.h"
+#include "bench/memory_figures.h"
 #include "common/bus/allocator_tuning.h"
 #include "common/config/config_loader.h"
 #include "common/config/rig_calibration.h"
@@ -28,23 +26,8 @@
 #include "services/planner/core/strategy.h"
 #include "tools/flags.h"
 
-namespace {
-
-double RssMb() {
-  std::ifstream status("/proc/self/status");
-  std::string line;
-  while (std::getline(status, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
-  }
-  return -1;
-}
-
-double InUseMb() {
-  const struct mallinfo2 m = mallinfo2();
-  return (static_cast<double>(m.uordblks) + static_cast<double>(m.hblkhd)) / 1048576.0;
-}
-
-}  // namespace
+using aurora::bench::HeapNow;
+using aurora::bench::RssMb;
 
 int main(int argc, char** argv) {
   CLI::App app{"the planner's memory over the episodes of a recorded session"};
@@ -77,7 +60,7 @@ int main(int argc, char** argv) {
   const auto end_episode = [&] {
     if (!in_episode || plans_in_episode == 0) return;
     ++episodes;
-    const double in_use = InUseMb();
+    const double in_use = HeapNow().in_use_mb;
     std::printf("%4d %6d %8zu %10.1f %14.1f %12.1f\n", episodes, plans_in_episode,
                 input.points_O.size(), in_use, start_rss, peak_rss);
     rows.push_back({{"episode", episodes},

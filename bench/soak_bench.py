@@ -162,15 +162,15 @@ def main():
     def rss_figures(series):
         figures = {}
         for n in SERVICES:
-            (p1, _), (pl, tl) = window(0, n, series), window(len(mesh_times) - 1, n, series)
-            peaks = [window(k, n, series)[0] for k in range(len(mesh_times))]
-            peaks = [p for p in peaks if p]
+            windows = [window(k, n, series) for k in range(len(mesh_times))]
+            (p1, _), (pl, tl) = windows[0], windows[-1]
+            peaks = [p for p, _ in windows if p]
             figures[n] = {"first_peak_mb": mb(p1), "last_peak_mb": mb(pl),
                           "growth_pct": growth(p1, pl),
                           "session_peak_mb": mb(max(peaks)) if peaks else None,
                           "session_peak_growth_pct": growth(p1, max(peaks)) if peaks else None}
             if len(mesh_times) >= 3:
-                t2 = window(1, n, series)[1]
+                t2 = windows[1][1]
                 figures[n].update({"second_trough_mb": mb(t2), "last_trough_mb": mb(tl),
                                    "trough_growth_pct": growth(t2, tl)})
         return figures

@@ -88,7 +88,8 @@ void EpisodeRecorder::Attach(bus::Bus* bus) {
 void EpisodeRecorder::OnStatus(const aurora::service_status_t& s) {
   if (s.service != "fusion") return;
   // Why fusion answered a STOP with an empty mesh (it says so in its status first).
-  if (s.last_error.rfind(kFusionNoMeshPrefix, 0) == 0) record_.fusion_no_mesh = s.last_error;
+  if (s.last_error.rfind(fusion::kNoMeshStatusPrefix, 0) == 0)
+    record_.fusion_no_mesh = s.last_error;
   for (int i = 0; i < s.num_counters; ++i) {
     if (s.counter_name[i] == "last_integrate_us" && s.counter_value[i] > 0)
       OnFusionMs(s.counter_value[i] / 1e3);

@@ -38,9 +38,6 @@ struct StepRollout {
 
 // What an episode produced, from its data-path messages alone (so a live run, a recorded log
 // and a replay give the same record for the same messages).
-// How fusion's status begins the reason when it answers a STOP with an empty mesh.
-inline constexpr const char* kFusionNoMeshPrefix = "no mesh at the episode's end: ";
-
 struct EpisodeRecord {
   bool finished = false;  // the mesh came out (before the wall-clock limit)
   double wall_s = 0;

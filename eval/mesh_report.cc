@@ -10,6 +10,7 @@
 #include "common/mesh/triangle_mesh.h"
 #include "common/wire/cloud_wire.h"
 #include "services/fusion/core/mesh_extraction.h"
+#include "services/fusion/fusion_service.h"
 
 namespace aurora::eval {
 namespace {
@@ -103,12 +104,15 @@ MeshEvaluation EvaluateMeshes(const EpisodeRecord& r, const config::MeshingOptio
   } else if (!e.has_mesh) {
     try {
       fusion::CheckHasSurface(AsFused(cloud));
-      e.no_mesh_reason = !r.finished ? "no mesh came (the episode did not end with a STOP in "
-                                       "time, or fusion could not mesh)"
-                         : r.fusion_no_mesh.empty()
-                             ? "fusion sent an empty mesh"
-                             : "fusion sent an empty mesh: " +
-                                   r.fusion_no_mesh.substr(std::string(kFusionNoMeshPrefix).size());
+      if (!r.finished) {
+        e.no_mesh_reason =
+            "no mesh came (the episode did not end with a STOP in time, or fusion could not mesh)";
+      } else if (r.fusion_no_mesh.empty()) {
+        e.no_mesh_reason = "fusion sent an empty mesh";
+      } else {
+        e.no_mesh_reason = "fusion sent an empty mesh: " +
+                           r.fusion_no_mesh.substr(std::string(fusion::kNoMeshStatusPrefix).size());
+      }
     } catch (const std::invalid_argument& ex) {
       e.no_mesh_reason = ex.what();
     }

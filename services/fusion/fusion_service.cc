@@ -204,7 +204,7 @@ void FusionService::OnEpisode(const aurora::episode_control_t& control) {
     mesh_keyframes_ = fusion_.keyframes();
     context_.bus->Publish(channels::kMesh, *mesh_);
   } catch (const std::invalid_argument& e) {
-    context_.status->ReportError(std::string("no mesh at the episode's end: ") + e.what());
+    context_.status->ReportError(kNoMeshStatusPrefix + std::string(e.what()));
     // The STOP is still answered, with an empty mesh (the status says why): the planner and
     // a runner waiting for the episode's mesh end the episode instead of waiting for one
     // that cannot come. Repeated STOPs get the same answer.

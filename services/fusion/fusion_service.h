@@ -18,6 +18,10 @@
 
 namespace aurora::fusion {
 
+// How fusion's status begins the reason when it answers a STOP with an empty mesh (the
+// episode recorder reads it back into the report).
+inline constexpr const char* kNoMeshStatusPrefix = "no mesh at the episode's end: ";
+
 // Wire conversions (pure functions). @throws image::ImageError for a bad depth image.
 DepthKeyframe FromLcm(const aurora::keyframe_t& msg);
 aurora::point_cloud_t ToLcm(const std::vector<FusedPoint>& cloud, int64_t utime, int64_t seq,
