@@ -5,11 +5,14 @@ One real-time session of MINUTES (default 10) with every service a process over 
 and the shipped configs (camera at 30 Hz, full resolution, the shipped planner), except that
 the planner runs episodes back to back (`episodes: 0`: after each episode's mesh it starts the
 next one with an episode START). lcm-logger records every channel but the frames. Measured:
-- RSS of each service (VmRSS, sampled every second), per episode (from the previous mesh to its
-  own): the peak of the first episode against the last one's (growth_pct) and against the
-  session's highest; the trough of the second episode against the last one's (each service
-  has just dropped the previous episode's state there): what a session keeps; the same for
-  RssAnon (the heap alone, without the libraries' file pages);
+- RSS of each service per episode (from the previous mesh to its own): the peak, exact (each
+  second the kernel's high-water mark VmHWM is read and reset through /proc/PID/clear_refs,
+  so a transient between two samples counts), of the first episode against the last one's
+  (growth_pct), against the session's highest, and the median peak of the last third of the
+  episodes against the first third's (peak_trend_pct: the trend, not one episode's content);
+  the trough (VmRSS sampled every second) of the second episode against the last one's (each
+  service has just dropped the previous episode's state there): what a session keeps; the
+  same for RssAnon, sampled (the heap alone, without the libraries' file pages);
 - frame loss: frames the tracker never received (gaps in the camera's numbering, which also
   holds the slots the camera itself missed) over all frames of the session;
 - latency percentiles from the camera's capture (every message copies its input's utime) to
@@ -53,6 +56,18 @@ def rss_kb(pid, field="VmRSS:"):
     return None
 
 
+def take_peak_kb(pid):
+    """The high-water mark of RSS since the last call (VmHWM, then reset to the current RSS by
+    writing 5 to clear_refs, Linux >= 4.0); None when the kernel does not let us reset it."""
+    hwm = rss_kb(pid, "VmHWM:")
+    try:
+        with open("/proc/%d/clear_refs" % pid, "w") as f:
+            f.write("5")
+    except OSError:
+        return None
+    return hwm
+
+
 def percentile(values, p):
     if not values:
         return None
@@ -93,6 +108,7 @@ def main():
              "--lcm-url", URL], stdout=out, stderr=subprocess.STDOUT, env=env)
     t0 = time.time()
     samples = []  # (wall time, {service: rss kB})
+    peak_samples = []  # (wall time, {service: the highest RSS since the last sample, kB})
     anon_samples = []  # (wall time, {service: RssAnon kB})
     died = {}
     end = t0 + 60.0 * args.minutes
@@ -101,6 +117,7 @@ def main():
         time.sleep(1.0)
         now = time.time()
         samples.append((now, {n: rss_kb(p.pid) for n, p in procs.items()}))
+        peak_samples.append((now, {n: take_peak_kb(p.pid) for n, p in procs.items()}))
         anon_samples.append((now, {n: rss_kb(p.pid, "RssAnon:") for n, p in procs.items()}))
         for n, p in procs.items():
             if p.poll() is not None and n not in died:
@@ -159,24 +176,36 @@ def main():
     def mb(v):
         return round(v / 1024.0, 1) if v else None
 
-    def rss_figures(series):
+    def median(values):
+        v = sorted(values)
+        return (v[(len(v) - 1) // 2] + v[len(v) // 2]) / 2.0 if v else None
+
+    def rss_figures(series, peak_series):
+        """Peaks from peak_series (exact where it holds VmHWM), troughs from series."""
         figures = {}
         for n in SERVICES:
             windows = [window(k, n, series) for k in range(len(mesh_times))]
-            (p1, _), (pl, tl) = windows[0], windows[-1]
-            peaks = [p for p, _ in windows if p]
+            peaks = [window(k, n, peak_series)[0] for k in range(len(mesh_times))]
+            p1, pl, tl = peaks[0], peaks[-1], windows[-1][1]
+            known = [p for p in peaks if p]
+            third = max(1, len(peaks) // 3)
             figures[n] = {"first_peak_mb": mb(p1), "last_peak_mb": mb(pl),
                           "growth_pct": growth(p1, pl),
-                          "session_peak_mb": mb(max(peaks)) if peaks else None,
-                          "session_peak_growth_pct": growth(p1, max(peaks)) if peaks else None}
+                          "session_peak_mb": mb(max(known)) if known else None,
+                          "session_peak_growth_pct": growth(p1, max(known)) if known else None,
+                          "peak_trend_pct": growth(median([p for p in peaks[:third] if p]),
+                                                   median([p for p in peaks[-third:] if p]))
+                          if len(peaks) >= 3 else None,
+                          "episode_peaks_mb": [mb(p) for p in peaks]}
             if len(mesh_times) >= 3:
                 t2 = windows[1][1]
                 figures[n].update({"second_trough_mb": mb(t2), "last_trough_mb": mb(tl),
                                    "trough_growth_pct": growth(t2, tl)})
         return figures
 
-    rss = rss_figures(samples) if mesh_times else {}
-    rss_anon = rss_figures(anon_samples) if mesh_times else {}
+    exact_peaks = bool(peak_samples) and all(v is not None for _, r in peak_samples for v in r.values())
+    rss = rss_figures(samples, peak_samples if exact_peaks else samples) if mesh_times else {}
+    rss_anon = rss_figures(anon_samples, anon_samples) if mesh_times else {}
     summary = subprocess.run([os.path.join(args.bin, "aurora-log-summary"), log], capture_output=True,
                              text=True, timeout=300).stdout
     reader.summary = summary
@@ -197,6 +226,7 @@ def main():
         "camera_slots_missed": max(0, missing - (published - received)),
         "rss_mb_each_minute": {n: [round((r.get(n) or 0) / 1024.0, 1) for ts, r in samples[59::60]]
                                for n in SERVICES},
+        "rss_peaks": "VmHWM, exact" if exact_peaks else "VmRSS sampled each second",
         "rss": rss, "rss_anon": rss_anon, "latency_ms": latency, "services_died": died,
         "load_avg_1_5_15": [round(x, 1) for x in load], "cpus": os.cpu_count(),
     }
@@ -207,10 +237,11 @@ def main():
     for label, figures in (("RSS", rss), ("RssAnon", rss_anon)):
         for n, r in figures.items():
             print("%-7s %-8s peak of the first episode %6s MB, of the last %6s MB (%s %%), of the "
-                  "session %6s MB (%s %%); trough of the 2nd episode %s MB, of the last %s MB (%s %%)"
+                  "session %6s MB (%s %%), median of the last third against the first %s %%; "
+                  "trough of the 2nd episode %s MB, of the last %s MB (%s %%)"
                   % (label, n, r["first_peak_mb"], r["last_peak_mb"], r["growth_pct"],
-                     r["session_peak_mb"], r["session_peak_growth_pct"], r.get("second_trough_mb"),
-                     r.get("last_trough_mb"), r.get("trough_growth_pct")))
+                     r["session_peak_mb"], r["session_peak_growth_pct"], r["peak_trend_pct"],
+                     r.get("second_trough_mb"), r.get("last_trough_mb"), r.get("trough_growth_pct")))
     for name, l in latency.items():
         print("latency camera -> %-8s n %6d  p50 %s  p95 %s  p99 %s ms" % (
             name, l["n"], l["p50_ms"], l["p95_ms"], l["p99_ms"]))
