@@ -87,9 +87,15 @@ void EpisodeRecorder::Attach(bus::Bus* bus) {
 
 void EpisodeRecorder::OnStatus(const aurora::service_status_t& s) {
   if (s.service != "fusion") return;
+  // What fusion says about the mesh comes after the STOP (a reason from before it is of an
+  // earlier episode of the same fusion).
   // Why fusion answered a STOP with an empty mesh (it says so in its status first).
-  if (s.last_error.rfind(fusion::kNoMeshStatusPrefix, 0) == 0)
+  if (stop_seen_ && s.last_error.rfind(fusion::kNoMeshStatusPrefix, 0) == 0)
     record_.fusion_no_mesh = s.last_error;
+  // Why the mesh came from fusion's fallback (said before that mesh).
+  if (stop_seen_ && s.last_error.rfind(fusion::kMeshFallbackStatusPrefix, 0) == 0)
+    record_.fusion_mesh_fallback =
+        s.last_error.substr(std::string(fusion::kMeshFallbackStatusPrefix).size());
   for (int i = 0; i < s.num_counters; ++i) {
     if (s.counter_name[i] == "last_integrate_us" && s.counter_value[i] > 0)
       OnFusionMs(s.counter_value[i] / 1e3);
@@ -197,7 +203,10 @@ void EpisodeRecorder::OnKeyframe(const aurora::keyframe_t& msg) {
   }
 }
 
-void EpisodeRecorder::OnEpisodeStop(double budget_s) { record_.budget_s = budget_s; }
+void EpisodeRecorder::OnEpisodeStop(double budget_s) {
+  record_.budget_s = budget_s;
+  stop_seen_ = true;
+}
 
 EpisodeRecord EpisodeRecorder::Finish() const {
   EpisodeRecord r = record_;

@@ -41,11 +41,12 @@ struct StepRollout {
 struct EpisodeRecord {
   bool finished = false;  // the mesh came out (before the wall-clock limit)
   double wall_s = 0;
-  double budget_s = 0;            // from the episode STOP
-  mesh::ObjectModel truth;        // filled by the caller (the scene file)
-  aurora::point_cloud_t cloud{};  // the final fused cloud
-  aurora::mesh_t mesh{};          // the final mesh
-  std::string fusion_no_mesh;     // fusion's reason when it could not mesh (its status), or ""
+  double budget_s = 0;               // from the episode STOP
+  mesh::ObjectModel truth;           // filled by the caller (the scene file)
+  aurora::point_cloud_t cloud{};     // the final fused cloud
+  aurora::mesh_t mesh{};             // the final mesh
+  std::string fusion_no_mesh;        // fusion's reason when it could not mesh (its status), or ""
+  std::string fusion_mesh_fallback;  // why fusion's mesh came from its fallback (its status), or ""
   std::vector<aurora::plan_record_t> plans;
   std::vector<double> plan_t_s;  // rig time of each plan's cloud since the start
   // The fused cloud as it stood at each whole second of rig time, 0 .. budget: the latest
@@ -94,6 +95,7 @@ class EpisodeRecorder {
  private:
   EpisodeRecord record_;
   bool has_mesh_ = false;
+  bool stop_seen_ = false;  // fusion's reasons about the mesh count from the episode's STOP on
   std::vector<std::pair<int64_t, std::vector<Eigen::Vector3f>>> clouds_;  // (utime, points)
   int64_t newest_cloud_seq_ = -1;
   std::vector<double> tracker_ms_, fusion_ms_;

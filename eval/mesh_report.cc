@@ -117,6 +117,7 @@ MeshEvaluation EvaluateMeshes(const EpisodeRecord& r, const config::MeshingOptio
       e.no_mesh_reason = ex.what();
     }
   }
+  if (e.has_mesh) e.fallback = r.fusion_mesh_fallback;
   e.final_mesh = AssessMesh(final_mesh, cloud);
 
   // The timeline: keyframes in utime order; at each second those up to it.
@@ -171,6 +172,7 @@ Json MeshChecksJson(const EpisodeRecord&, const MeshEvaluation& e) {
   Json j;
   j["has_mesh"] = e.has_mesh;
   if (!e.has_mesh) j["no_mesh_reason"] = e.no_mesh_reason;
+  if (!e.fallback.empty()) j["fallback"] = e.fallback;
   j["final"] = QualityJson(e.final_mesh);
   j["timeline_meshes"] = e.timeline_mesh_ms.size();
   if (e.has_poisson) {

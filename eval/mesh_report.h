@@ -35,6 +35,7 @@ MeshQuality AssessMesh(const mesh::TriangleMesh& mesh, const std::vector<Eigen::
 struct MeshEvaluation {
   bool has_mesh = false;
   std::string no_mesh_reason;  // why there is none (a cloud with no surface, no STOP, ...)
+  std::string fallback;        // why fusion's mesh came from its fallback, or ""
   MeshQuality final_mesh;
   // The timeline: a coarse volume mesh (timeline_voxel_size_m) of the keyframes up to each
   // whole second, made here from the recorded keyframes and clouds (a function of recorded

@@ -190,6 +190,7 @@ std::string MeshChecksMarkdown(const MeshEvaluation& e) {
     m << "\n**No mesh**: " << e.no_mesh_reason << ".\n";
     return m.str();
   }
+  if (!e.fallback.empty()) m << "\n**Mesh from fusion's fallback**: " << e.fallback << ".\n";
   const mesh::MeshChecks& c = e.final_mesh.checks;
   m << "\nMesh checks: closed " << (c.closed ? "yes" : "no") << ", manifold "
     << (c.manifold ? "yes" : "no") << ", " << c.self_intersections << " self-intersections, "

@@ -107,7 +107,8 @@ FusionService::FusionService(const config::FusionOptions& options,
       clouds_resent_(context.status->Counter("clouds_resent")),
       meshes_resent_(context.status->Counter("meshes_resent")),
       keyframes_of_earlier_episode_(context.status->Counter("keyframes_of_earlier_episode")),
-      meshes_empty_(context.status->Counter("meshes_empty")) {
+      meshes_empty_(context.status->Counter("meshes_empty")),
+      meshes_fallback_(context.status->Counter("meshes_fallback")) {
   context_.bus->Subscribe<aurora::keyframe_t>(
       channels::kKeyframe, [this](const aurora::keyframe_t& kf) { OnKeyframe(kf); });
   context_.bus->Subscribe<aurora::episode_control_t>(
@@ -184,6 +185,9 @@ void FusionService::OnEpisode(const aurora::episode_control_t& control) {
     missing_seen_.clear();
     mesh_.reset();
     mesh_keyframes_ = -1;
+    // A reason about the last episode's mesh is not this one's.
+    if (mesh_reason_reported_) context_.status->ReportError("");
+    mesh_reason_reported_ = false;
     // The last episode's keyframes and mesh are gone: their pages go back to the system, so
     // that RSS follows this episode and not the largest of the session.
     bus::ReturnFreeMemory();
@@ -200,11 +204,18 @@ void FusionService::OnEpisode(const aurora::episode_control_t& control) {
         ExtractMesh(fusion_.Cloud(), fusion_.kept_keyframes(), options_.meshing());
     last_mesh_ms_ = static_cast<int64_t>(1e3 * result.seconds);
     ++meshes_;
+    if (!result.fallback.empty()) {
+      ++meshes_fallback_;
+      context_.status->ReportError(kMeshFallbackStatusPrefix + result.fallback);
+      mesh_reason_reported_ = true;
+      context_.status->PublishNow();  // the reason on the bus before the mesh
+    }
     mesh_ = ToLcm(result, last_utime_);
     mesh_keyframes_ = fusion_.keyframes();
     context_.bus->Publish(channels::kMesh, *mesh_);
   } catch (const std::invalid_argument& e) {
     context_.status->ReportError(kNoMeshStatusPrefix + std::string(e.what()));
+    mesh_reason_reported_ = true;
     // The STOP is still answered, with an empty mesh (the status says why): the planner and
     // a runner waiting for the episode's mesh end the episode instead of waiting for one
     // that cannot come. Repeated STOPs get the same answer.

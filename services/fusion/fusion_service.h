@@ -21,6 +21,9 @@ namespace aurora::fusion {
 // How fusion's status begins the reason when it answers a STOP with an empty mesh (the
 // episode recorder reads it back into the report).
 inline constexpr const char* kNoMeshStatusPrefix = "no mesh at the episode's end: ";
+// Fusion's status (last_error) when the episode's mesh came from the fallback (the volume held
+// nothing inside: Poisson on the cloud), before that mesh.
+inline constexpr const char* kMeshFallbackStatusPrefix = "the episode's mesh is the fallback's: ";
 
 // Wire conversions (pure functions). @throws image::ImageError for a bad depth image.
 DepthKeyframe FromLcm(const aurora::keyframe_t& msg);
@@ -85,7 +88,11 @@ class FusionService {
   int64_t& clouds_resent_;
   int64_t& meshes_resent_;
   int64_t& keyframes_of_earlier_episode_;
-  int64_t& meshes_empty_;  // STOPs answered with an empty mesh: the cloud could not be meshed
+  int64_t& meshes_empty_;     // STOPs answered with an empty mesh: the cloud could not be meshed
+  int64_t& meshes_fallback_;  // meshes made by the fallback (MeshResult::fallback)
+  // The status's error is about this episode's mesh (no mesh, or the fallback's): cleared at
+  // the next episode's START.
+  bool mesh_reason_reported_ = false;
 };
 
 }  // namespace aurora::fusion

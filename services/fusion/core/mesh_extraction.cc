@@ -129,8 +129,17 @@ MeshResult ExtractMesh(const std::vector<FusedPoint>& cloud,
                        const config::MeshingOptions& options, double voxel_size_m) {
   if (options.method() == config::MeshingOptions::POISSON)
     return ExtractPoissonMesh(cloud, options);
-  return ExtractVolumeMesh(cloud, keyframes, options.volume(),
-                           voxel_size_m > 0 ? voxel_size_m : options.volume().voxel_size_m());
+  try {
+    return ExtractVolumeMesh(cloud, keyframes, options.volume(),
+                             voxel_size_m > 0 ? voxel_size_m : options.volume().voxel_size_m());
+  } catch (const EmptyVolumeError& e) {
+    if (!options.poisson_fallback()) throw;
+    // The keyframes disagree about what is empty, but the cloud is what they measured: a
+    // mesh of it (open to flaps, see POISSON) is more use than none, and it says so.
+    MeshResult result = ExtractPoissonMesh(cloud, options);
+    result.fallback = std::string("Poisson on the cloud: ") + e.what();
+    return result;
+  }
 }
 
 MeshResult ExtractVolumeMesh(const std::vector<FusedPoint>& cloud,
@@ -146,9 +155,8 @@ MeshResult ExtractVolumeMesh(const std::vector<FusedPoint>& cloud,
   MeshResult result;
   result.mesh = mesh::ExtractIsoSurface(grid);
   if (result.mesh.triangles.empty()) {
-    throw std::invalid_argument("no surface to mesh: the volume of " +
-                                std::to_string(keyframes.size()) +
-                                " keyframes holds nothing inside (no depth on the cloud's box)");
+    throw EmptyVolumeError("no surface to mesh: the volume of " + std::to_string(keyframes.size()) +
+                           " keyframes holds nothing inside (no depth on the cloud's box)");
   }
   DropSpecks(0.01, &result.mesh);
   if (options.taubin_iterations() > 0) TaubinSmooth(options.taubin_iterations(), &result.mesh);

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "common/mesh/triangle_mesh.h"
@@ -12,11 +14,23 @@ struct MeshResult {
   mesh::TriangleMesh mesh;
   bool closed = false;  // every edge shared by exactly two triangles
   double seconds = 0;
+  // Why this mesh came from the fallback (Poisson on the cloud) and not the method asked
+  // for; "" when it did not.
+  std::string fallback;
+};
+
+// The free-space volume of a cloud that has a surface holds nothing inside: every view
+// carved what another saw (e.g. poses far off). The cloud itself may still be meshable.
+class EmptyVolumeError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
 };
 
 // The mesh of method `options.method()`: ExtractVolumeMesh (the default) at `voxel_size_m`
 // (0: options.volume().voxel_size_m(); the timeline passes its coarser spacing), or
-// ExtractPoissonMesh. @throws std::invalid_argument for a cloud with no surface.
+// ExtractPoissonMesh. When the volume holds nothing inside (EmptyVolumeError) and
+// options.poisson_fallback() is set, the mesh is ExtractPoissonMesh's, and `fallback` says why.
+// @throws std::invalid_argument for a cloud with no surface (or no fallback).
 MeshResult ExtractMesh(const std::vector<FusedPoint>& cloud,
                        const std::vector<DepthKeyframe>& keyframes,
                        const config::MeshingOptions& options, double voxel_size_m = 0);
@@ -28,7 +42,8 @@ MeshResult ExtractMesh(const std::vector<FusedPoint>& cloud,
 // the same on both sides of every edge (consistent by construction) and facing what the
 // cameras saw through. Components with under 1 % of the largest one's triangles (specks of
 // noise in free space) are dropped; each component is closed, so the rest is too.
-// @throws std::invalid_argument for a cloud with no surface, or a volume that holds nothing.
+// @throws std::invalid_argument for a cloud with no surface, EmptyVolumeError for a volume
+// that holds nothing.
 MeshResult ExtractVolumeMesh(const std::vector<FusedPoint>& cloud,
                              const std::vector<DepthKeyframe>& keyframes,
                              const config::VolumeOptions& options, double voxel_size_m);

@@ -114,6 +114,40 @@ TEST_F(FreeSpaceVolumeTest, AMugMeshesClosedWithoutFlapsAndAboveItsBound) {
 // (measured: 57 of 2255 unobserved grid points carved, F@5 0.977 carved against 0.975 filled,
 // PCD 1.000), so this checks the mechanism — it carves, the mesh stays closed and free of
 // self-intersection, and is no worse — not the episode's gain.
+// Poses far off: each keyframe moved 10 cm another way in the camera's image plane, so every
+// view sees through where the others saw the mug. The volume then holds nothing inside; the
+// cloud (here the consistent one) is still a surface, and the mesh falls back to Poisson on it,
+// saying why — or, with the fallback off, the refusal names the empty volume.
+TEST_F(FreeSpaceVolumeTest, AVolumeThatHoldsNothingFallsBackToPoissonSayingWhy) {
+  const Fusion fusion = FusedMug();
+  const std::vector<FusedPoint> cloud = fusion.Cloud();
+  std::vector<DepthKeyframe> far_off = fusion.kept_keyframes();
+  const Eigen::Vector3d shifts[4] = {{0.1, 0, 0}, {-0.1, 0, 0}, {0, 0.1, 0}, {0, -0.1, 0}};
+  for (size_t k = 0; k < far_off.size(); ++k) {
+    far_off[k].X_CO.translation() += shifts[k % 4];
+  }
+  config::MeshingOptions no_fallback;
+  no_fallback.set_poisson_fallback(false);
+  try {
+    ExtractMesh(cloud, far_off, no_fallback);
+    ADD_FAILURE() << "the volume of keyframes 10 cm apart held a surface";
+  } catch (const EmptyVolumeError& e) {
+    EXPECT_NE(std::string(e.what()).find("holds nothing inside"), std::string::npos) << e.what();
+  }
+  const MeshResult fallback = ExtractMesh(cloud, far_off, config::MeshingOptions());
+  EXPECT_NE(fallback.fallback.find("Poisson on the cloud: "), std::string::npos);
+  EXPECT_NE(fallback.fallback.find("holds nothing inside"), std::string::npos);
+  ASSERT_GT(fallback.mesh.triangles.size(), 1000u);
+  const auto f = eval::MeshFScores(fallback.mesh, object_.mesh, 10000, 2);
+  std::printf(
+      "mug, keyframes 10 cm off: Poisson fallback %zu triangles, Mesh F@2/5/10 %.3f/%.3f/%.3f\n",
+      fallback.mesh.triangles.size(), f[0].f, f[1].f, f[2].f);
+  EXPECT_GT(f[2].f, 0.8);  // the cloud's shape, not a blob
+  // With the keyframes as they were, no fallback.
+  EXPECT_TRUE(
+      ExtractMesh(cloud, fusion.kept_keyframes(), config::MeshingOptions()).fallback.empty());
+}
+
 TEST_F(FreeSpaceVolumeTest, TheUnseenInsideOfABowlIsCarvedNotFilled) {
   object_.name = "bowl";
   object_.mesh = mesh::MakeTestShape("bowl", 0.001);
