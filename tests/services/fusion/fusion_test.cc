@@ -10,6 +10,7 @@
 #include <cmath>
 
 #include "aurora/keyframe_request_t.hpp"
+#include "aurora/service_status_t.hpp"
 #include "common/config/rig_calibration.h"
 #include "common/geometry/angles.h"
 #include "common/mesh/object_library.h"
@@ -299,6 +300,49 @@ TEST_F(FusionServiceBusTest, AStopWithNothingToMeshIsAnsweredWithAnEmptyMesh) {
   Publish(channels::kEpisode, stop);
   ASSERT_TRUE(SpinUntil([&] { return meshes->size() == 3; }));
   EXPECT_EQ(status_->CounterValue("meshes") + status_->CounterValue("meshes_empty"), 2);
+}
+
+// Four views of one flat 7 cm patch whose poses are 10 cm apart (poses far off): each view
+// sees through (its scene depth, the background at 1 m) where the others saw the patch, so the
+// free-space volume holds nothing inside. The STOP is answered with the Poisson fallback's
+// mesh, and fusion's status says why before the mesh comes.
+TEST_F(FusionServiceBusTest, AVolumeThatHoldsNothingIsMeshedByTheFallbackSayingWhy) {
+  auto meshes = Capture<aurora::mesh_t>(channels::kMesh);
+  auto statuses = Capture<aurora::service_status_t>(channels::kStatus);
+  Start("voxel_size_m: 0.002\n");
+  const double shifts[4][2] = {{0.1, 0}, {-0.1, 0}, {0, 0.1}, {0, -0.1}};
+  for (int32_t id = 0; id < 4; ++id) {
+    aurora::keyframe_t kf = PatchKeyframe(id, 550);
+    kf.X_CO.p_AB_m[0] = shifts[id][0];
+    kf.X_CO.p_AB_m[1] = shifts[id][1];
+    // An 8 x 8 pixel patch (7 cm at 0.55 m): 10 cm is 11 pixels, off the others' patches.
+    image::Depth16 depth{64, 48, std::vector<uint16_t>(64 * 48, 0)};
+    image::Depth16 scene{64, 48, std::vector<uint16_t>(64 * 48, 1000)};
+    for (int v = 20; v < 28; ++v) {
+      for (int u = 28; u < 36; ++u) {
+        depth.data[v * 64 + u] = 550;
+        scene.data[v * 64 + u] = 0;  // the patch's own pixels
+      }
+    }
+    kf.depth = wire::EncodeDepth(depth, aurora::image_t::COMPRESSION_PNG, kf.utime);
+    kf.scene_depth = wire::EncodeDepth(scene, aurora::image_t::COMPRESSION_PNG, kf.utime);
+    kf.has_scene_depth = true;
+    Publish(channels::kKeyframe, kf);
+  }
+  ASSERT_TRUE(SpinUntil([&] { return status_->CounterValue("keyframes_through") == 4; }));
+  aurora::episode_control_t stop{};
+  stop.utime = 2000;
+  stop.command = aurora::episode_control_t::COMMAND_STOP;
+  Publish(channels::kEpisode, stop);
+  ASSERT_TRUE(SpinUntil([&] { return meshes->size() == 1; }, 20.0));
+  EXPECT_GT(meshes->front().num_triangles, 100);
+  EXPECT_EQ(status_->CounterValue("meshes_fallback"), 1);
+  EXPECT_EQ(status_->CounterValue("meshes_empty"), 0);
+  // The reason was on the bus before the mesh.
+  const std::string reason = std::string(kMeshFallbackStatusPrefix) + "Poisson on the cloud: ";
+  bool said = false;
+  for (const auto& s : *statuses) said |= s.last_error.rfind(reason, 0) == 0;
+  EXPECT_TRUE(said);
 }
 
 }  // namespace
