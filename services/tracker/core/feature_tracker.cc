@@ -16,6 +16,7 @@
 #include <random>
 #include <thread>
 
+#include "common/geometry/angles.h"
 #include "services/tracker/core/keyframe_filter.h"
 
 namespace aurora::tracker {
@@ -30,8 +31,7 @@ namespace {
 
 using Vec3 = Eigen::Vector3d;
 using Iso3 = Eigen::Isometry3d;
-
-constexpr double kDegToRad = M_PI / 180.0;
+using geometry::DegToRad;
 
 // CPU time of the calling thread in ms: what the tracker costs on its core, however busy the
 // machine is.
@@ -571,7 +571,7 @@ void FeatureTracker::Impl::AddDense(const View& src, const View& tgt, const Iso3
                                     ceres::LossFunction* loss, ceres::Problem* problem, int* count,
                                     int stride_mult) const {
   const double max_d2 = opt.dense_max_distance_m() * opt.dense_max_distance_m();
-  const double min_cos = std::cos(opt.dense_max_normal_angle_deg() * kDegToRad);
+  const double min_cos = std::cos(DegToRad(opt.dense_max_normal_angle_deg()));
   const Iso3 T_KO = T_tgt.inverse();
   const config::CameraModel& k = tgt.k;
   const double w = std::sqrt(opt.dense_weight());
@@ -744,7 +744,7 @@ bool FeatureTracker::Impl::BuildPoolJob() {
       for (int j = 0; j < n; ++j) {
         if (j == i) continue;
         const double a = RotationAngle(T[i].linear(), T[j].linear());
-        if (a < 60 * kDegToRad) by_angle.emplace_back(a, j);
+        if (a < DegToRad(60)) by_angle.emplace_back(a, j);
       }
       std::sort(by_angle.begin(), by_angle.end());
       for (size_t k = 0; k < by_angle.size() && k < 3; ++k) {
@@ -849,7 +849,7 @@ void FeatureTracker::Impl::ApplyPoolJob() {
     const Iso3 X_old = job.T[i].inverse();
     const Iso3 X_new = (E * job.T[i]).inverse();
     plausible =
-        RotationAngle(X_old.linear(), X_new.linear()) <= opt.max_jump_rotation_deg() * kDegToRad &&
+        RotationAngle(X_old.linear(), X_new.linear()) <= DegToRad(opt.max_jump_rotation_deg()) &&
         (X_old.translation() - X_new.translation()).norm() <= opt.max_jump_translation_m();
   }
   if (plausible) {
@@ -928,7 +928,7 @@ double FeatureTracker::Impl::OptimisePool() {
 
 void FeatureTracker::Impl::MaybeAddKeyframe(const FrameImages& img, View* cur, TrackResult* r,
                                             FeatureTrackerStats* stats) {
-  const double min_angle = opt.pool_min_rotation_deg() * kDegToRad;
+  const double min_angle = DegToRad(opt.pool_min_rotation_deg());
   for (const View& k : pool) {
     if (RotationAngle(k.T_OC.linear(), cur->T_OC.linear()) < min_angle) return;
   }
@@ -1183,10 +1183,9 @@ TrackResult FeatureTracker::Impl::Track(const TrackerInput& in, FeatureTrackerSt
     return (opt.hold_lost_motion() ? std::min(n, kMaxLostJumps) : n) * opt.max_jump_translation_m();
   };
   const auto max_rotation_rad = [&](double n) {
-    return (opt.hold_lost_motion()
-                ? opt.max_jump_rotation_deg() + (n - 1) * kLostRotationPerFrameDeg
-                : n * opt.max_jump_rotation_deg()) *
-           kDegToRad;
+    return DegToRad(opt.hold_lost_motion()
+                        ? opt.max_jump_rotation_deg() + (n - 1) * kLostRotationPerFrameDeg
+                        : n * opt.max_jump_rotation_deg());
   };
   auto plausible = [&](const Iso3& X) {
     const Iso3& ref = lost ? X_CO_prev : X_pred;
