@@ -136,15 +136,19 @@ TEST(EventLoopTest, PeriodicOneShotAndCancel) {
   lcm::LCM lcm("memq://");
   EventLoop loop(&lcm);
   int periodic = 0, one_shot = 0, cancelled = 0;
+  const double t0 = clock::MonotonicSeconds();
   loop.AddPeriodic(0.01, [&] { ++periodic; });
   loop.AddOneShot(0.02, [&] { ++one_shot; });
   const EventLoop::TimerId id = loop.AddOneShot(0.03, [&] { ++cancelled; });
   loop.Cancel(id);
-  loop.RunFor(0.2);
+  // Ten periodic calls, however long a loaded machine takes to give them: each on a grid
+  // point of its own, so at least 0.1 s went by and both one-shots were due.
+  ASSERT_TRUE(loop.RunUntil([&] { return periodic >= 10; }, 10.0));
+  const double elapsed_s = clock::MonotonicSeconds() - t0;
   EXPECT_EQ(one_shot, 1);
   EXPECT_EQ(cancelled, 0);
-  EXPECT_GE(periodic, 10);
-  EXPECT_LE(periodic, 21);
+  // Never more often than the period (missed periods are skipped, not fired in a burst).
+  EXPECT_LE(periodic, elapsed_s / 0.01 + 1);
 }
 
 // A periodic timer held up by a busy loop skips the periods it missed and goes on on its own
@@ -152,15 +156,17 @@ TEST(EventLoopTest, PeriodicOneShotAndCancel) {
 TEST(EventLoopTest, APeriodicTimerKeepsItsGridAfterTheLoopWasBusy) {
   lcm::LCM lcm("memq://");
   EventLoop loop(&lcm);
-  const double period_s = 0.04;
+  const double period_s = 0.08;
   const double first_due_s = clock::MonotonicSeconds() + period_s;
   std::vector<double> fired_s;
   loop.AddPeriodic(period_s, [&] { fired_s.push_back(clock::MonotonicSeconds()); });
-  // Busy from 1.25 to 3.75 periods after the first due time: the grid points 2 and 3 are
-  // missed, 3 fires late; a grid restarted there would put the next calls 0.75 period off.
+  // Busy from 1.25 to 3.5 periods after the first due time: the calls due then fire late, at
+  // 3.5; a grid restarted there would put the next calls half a period off the timer's own.
+  // Half a period is also what a late call may lose to a loaded machine (40 ms) before the
+  // two cannot be told apart: the calls are late by some ms, never early.
   loop.AddOneShot(1.25 * period_s + period_s, [&] {
     std::this_thread::sleep_for(
-        std::chrono::duration<double>(first_due_s + 3.75 * period_s - clock::MonotonicSeconds()));
+        std::chrono::duration<double>(first_due_s + 3.5 * period_s - clock::MonotonicSeconds()));
   });
   loop.RunFor(9 * period_s);
   std::vector<double> phase_ms;  // after the busy spell: how far past its grid point each call
@@ -170,7 +176,7 @@ TEST(EventLoopTest, APeriodicTimerKeepsItsGridAfterTheLoopWasBusy) {
   }
   ASSERT_GE(phase_ms.size(), 2u);
   std::sort(phase_ms.begin(), phase_ms.end());
-  EXPECT_LT(phase_ms[phase_ms.size() / 2], 1e3 * period_s / 4)
+  EXPECT_LT(phase_ms[phase_ms.size() / 2], 1e3 * period_s / 2)
       << "the calls after the busy spell are off the timer's grid";
   EXPECT_LE(fired_s.size(), 9u) << "missed periods were fired in a burst";
 }

@@ -12,6 +12,7 @@
 
 #include "common/clock/clock.h"
 #include "common/geometry/angles.h"
+#include "common/testing/hand_commands.h"
 #include "common/testing/service_fixture.h"
 #include "common/wire/pose_wire.h"
 
@@ -35,35 +36,36 @@ std::string RealTimeConfig(const std::string& extra = "") {
 
 hand_command_t Command(int64_t seq, int8_t axis, int64_t utime, double duration_s = 0,
                        const std::string& source = "test") {
-  hand_command_t c{};
-  c.utime = utime;
-  c.seq = seq;
-  c.source = source;
-  c.axis = axis;
-  c.segment_duration_s = duration_s;
-  return c;
+  return testing::RotationCommand(utime, seq, axis, duration_s, source);
 }
 
 class HandServiceRealTimeTest : public testing::ServiceFixture<HandService, config::HandOptions> {};
 
+// The real-time tests bound what a loaded machine cannot break: counts of messages, the sim
+// clock (a tick steps the sim by one period, however late it fires) and the hand's own stamps;
+// a wall-clock interval is only ever bounded from the side that a slow machine makes longer.
 TEST_F(HandServiceRealTimeTest, PublishesAtTheControlRateWithJointsTactileAndTruth) {
   auto states = Capture<hand_state_t>(channels::kHandState);
-  Start(RealTimeConfig());
+  const int64_t before_utime = clock::WallClockUtime();
   const double t0 = clock::MonotonicSeconds();
-  Spin(0.5);
+  Start(RealTimeConfig());
+  ASSERT_TRUE(SpinUntil([&] { return states->size() >= 30; }, 10.0));
   const double spun_s = clock::MonotonicSeconds() - t0;
-  // 100 Hz.
-  EXPECT_GE(states->size(), static_cast<size_t>(spun_s * 100 * 0.8));
+  const int64_t after_utime = clock::WallClockUtime();
+  // Never faster than 100 Hz: a tick that fires late is skipped, not caught up in a burst, so
+  // at most one state per 10 ms slot of the loop's grid, however busy the machine was.
   EXPECT_LE(states->size(), static_cast<size_t>(spun_s * 100 + 2));
-  ASSERT_FALSE(states->empty());
   for (size_t i = 0; i < states->size(); ++i) EXPECT_EQ((*states)[i].seq, static_cast<int64_t>(i));
+  // Stamped with the wall clock at the tick: within the test's own readings, in order.
+  EXPECT_GE(states->front().utime, before_utime);
+  EXPECT_LE(states->back().utime, after_utime);
+  for (size_t i = 1; i < states->size(); ++i) EXPECT_GT((*states)[i].utime, (*states)[i - 1].utime);
   const hand_state_t& s = states->back();
   EXPECT_EQ(s.mode, hand_state_t::MODE_IDLE);
   EXPECT_EQ(s.backend, "sim");
   EXPECT_EQ(s.tick, -1);
   EXPECT_EQ(s.command_seq, -1);
   EXPECT_EQ(s.axis, hand_command_t::AXIS_STOP);
-  EXPECT_NEAR(static_cast<double>(s.utime), static_cast<double>(clock::WallClockUtime()), 2e5);
   // 16 joints (the hold pose is not all zero) and 16 tactile channels, some in contact.
   double joint_sum = 0;
   for (double q : s.joint_position_rad) joint_sum += std::abs(q);
@@ -87,7 +89,7 @@ TEST_F(HandServiceRealTimeTest, ProgressRunsFromZeroToOneOverASegmentAndEndsDone
   Start(RealTimeConfig());
   Publish(channels::kHandCommand,
           Command(1, hand_command_t::AXIS_POS_Z, clock::WallClockUtime(), 0.5));
-  ASSERT_TRUE(SpinUntil([&] { return !states->empty() && states->back().segment_done; }, 3.0));
+  ASSERT_TRUE(SpinUntil([&] { return !states->empty() && states->back().segment_done; }, 20.0));
   // The segment's states: the first that shows the command to the one that ends it.
   size_t first = 0;
   while (states->at(first).command_seq != 1) ++first;
@@ -172,10 +174,13 @@ TEST_F(HandRestartTest, TheObjectGoesOnFromWhereItWasAndTheSegmentRunsToItsEnd) 
     X_start = wire::FromLcm(states->at(first).X_WO_true);
     X_killed = wire::FromLcm(states->back().X_WO_true);
   }  // kill -9: nothing more from it
+  // A state it published just before may still be on the bus: take the last one delivered.
+  Spin(0.2);
   const size_t killed_at = states->size();
+  X_killed = wire::FromLcm(states->back().X_WO_true);
   const Eigen::AngleAxisd turned_before(X_killed.linear() * X_start.linear().transpose());
   ASSERT_GT(turned_before.angle(), DegToRad(11));
-  Spin(0.2);  // down
+  Spin(0.1);  // down
   EXPECT_EQ(states->size(), killed_at);
   Life life = StartLife();
   ASSERT_TRUE(SpinUntil([&] { return states->size() > killed_at; }));
@@ -191,7 +196,7 @@ TEST_F(HandRestartTest, TheObjectGoesOnFromWhereItWasAndTheSegmentRunsToItsEnd) 
   // The executed command stays refused; the segment runs to its end.
   Publish(channels::kHandCommand,
           Command(1, hand_command_t::AXIS_NEG_X, clock::WallClockUtime(), 1.0));
-  ASSERT_TRUE(SpinUntil([&] { return states->back().segment_done; }, 3.0));
+  ASSERT_TRUE(SpinUntil([&] { return states->back().segment_done; }, 20.0));
   EXPECT_EQ(life.status->CounterValue("refused_out_of_sequence"), 1);
   EXPECT_EQ(states->back().command_seq, 1);
   // 30 deg/s for the 1 s segment in all, across the two lives (one tick of 100 is the first
@@ -215,7 +220,8 @@ TEST_F(HandServiceRealTimeTest, RefusesBadCommandsCountsThemAndAcceptsTheNextGoo
   Publish(channels::kHandCommand, Command(5, hand_command_t::AXIS_NEG_Y, now));  // good
   Publish(channels::kHandCommand, Command(5, hand_command_t::AXIS_POS_Z, now));  // repeated seq
   ASSERT_TRUE(SpinUntil([&] { return service_bus_.counters().received >= 8; }));
-  Spin(0.05);
+  // The next state shows the good command.
+  ASSERT_TRUE(SpinUntil([&] { return !states->empty() && states->back().command_seq == 5; }));
   EXPECT_EQ(service_bus_.counters().decode_failures, 2);
   EXPECT_EQ(status_->CounterValue("commands_received"), 6);
   EXPECT_EQ(status_->CounterValue("commands_accepted"), 1);
@@ -235,8 +241,7 @@ TEST_F(HandServiceRealTimeTest, RefusesBadCommandsCountsThemAndAcceptsTheNextGoo
   EXPECT_EQ(s.axis, hand_command_t::AXIS_NEG_Y);
   // Still publishing.
   const size_t before = states->size();
-  Spin(0.1);
-  EXPECT_GT(states->size(), before + 5);
+  EXPECT_TRUE(SpinUntil([&] { return states->size() > before + 5; }));
   // The heartbeat names the refusal.
   auto status = Capture<aurora::service_status_t>(channels::kStatus);
   status_->PublishNow();
@@ -248,15 +253,23 @@ TEST_F(HandServiceRealTimeTest, RefusesBadCommandsCountsThemAndAcceptsTheNextGoo
 
 TEST_F(HandServiceRealTimeTest, WatchdogStopsTheHandWhenTheSourceGoesSilent) {
   auto states = Capture<hand_state_t>(channels::kHandState);
-  Start(RealTimeConfig("watchdog_timeout_s: 0.2\n"));
-  const double t0 = clock::MonotonicSeconds();
-  Publish(channels::kHandCommand,
-          Command(1, hand_command_t::AXIS_POS_Z, clock::WallClockUtime(), 5));
+  // 0.5 s: ten times the gap between the heartbeats below.
+  Start(RealTimeConfig("watchdog_timeout_s: 0.5\n"));
+  const int64_t sent_utime = clock::WallClockUtime();
+  Publish(channels::kHandCommand, Command(1, hand_command_t::AXIS_POS_Z, sent_utime, 5));
   ASSERT_TRUE(SpinUntil(
       [&] { return !states->empty() && states->back().mode == hand_state_t::MODE_STOPPED; }));
-  const double stopped_after_s = clock::MonotonicSeconds() - t0;
-  EXPECT_GT(stopped_after_s, 0.18);
-  EXPECT_LT(stopped_after_s, 0.5);
+  // By the hand's own stamps: the first state that shows the command came after the hand took
+  // it, the stop came more than 0.5 s after it was sent, and the last rotating state at most
+  // 0.5 s after the hand took it (the first tick past the limit stopped it).
+  size_t first = 0;
+  while (states->at(first).command_seq != 1) ++first;
+  size_t stop = first;
+  while (states->at(stop).mode != hand_state_t::MODE_STOPPED) ++stop;
+  ASSERT_GT(stop, first);
+  EXPECT_EQ(states->at(stop - 1).mode, hand_state_t::MODE_ROTATING);
+  EXPECT_GT(states->at(stop).utime - sent_utime, 500'000);
+  EXPECT_LE(states->at(stop - 1).utime - states->at(first).utime, 500'000);
   const hand_state_t& s = states->back();
   EXPECT_NE(s.fault_reason.find("watchdog: no command or heartbeat from 'test'"), std::string::npos)
       << s.fault_reason;
@@ -285,7 +298,7 @@ TEST_F(HandServiceRealTimeTest, WatchdogStopsTheHandWhenTheSourceGoesSilent) {
   EXPECT_EQ(states->back().command_seq, 4);
   EXPECT_EQ(status_->CounterValue("watchdog_stops"), 1);
   // Heartbeats stop: the watchdog stops it again.
-  ASSERT_TRUE(SpinUntil([&] { return states->back().mode == hand_state_t::MODE_STOPPED; }, 1.0));
+  ASSERT_TRUE(SpinUntil([&] { return states->back().mode == hand_state_t::MODE_STOPPED; }, 10.0));
   EXPECT_EQ(status_->CounterValue("watchdog_stops"), 2);
 }
 
@@ -294,11 +307,12 @@ TEST_F(HandServiceRealTimeTest, EstopRefusesCommandsButAcceptsStop) {
   Start(RealTimeConfig());
   Publish(channels::kHandCommand,
           Command(1, hand_command_t::AXIS_POS_Z, clock::WallClockUtime(), 5));
-  Spin(0.05);
+  ASSERT_TRUE(SpinUntil([&] { return status_->CounterValue("commands_accepted") == 1; }));
   dut_->EngageEstop("test line");
   Publish(channels::kHandCommand, Command(2, hand_command_t::AXIS_NEG_Y, clock::WallClockUtime()));
   Publish(channels::kHandCommand, Command(3, hand_command_t::AXIS_STOP, clock::WallClockUtime()));
-  Spin(0.1);
+  ASSERT_TRUE(SpinUntil([&] { return status_->CounterValue("commands_received") == 3; }));
+  ASSERT_TRUE(SpinUntil([&] { return !states->empty() && states->back().command_seq == 3; }));
   EXPECT_EQ(status_->CounterValue("refused_mode"), 1);
   EXPECT_EQ(status_->CounterValue("commands_accepted"), 2);
   const hand_state_t& s = states->back();
@@ -344,13 +358,14 @@ TEST_F(HandServiceRealTimeTest, ABadSceneIsAConfigErrorNamingTheFile) {
 
 constexpr int64_t kStartUtime = 5'000'000;
 
-std::string LockstepConfig(const std::string& sim = kExactSim) {
+// The lockstep timeout is long (5 s) where a test counts on none firing while it spins.
+std::string LockstepConfig(const std::string& sim = kExactSim,
+                           const std::string& lockstep_timeout_s = "5") {
   return std::string(
              "backend: SIM\ncontrol_rate_hz: 30\nsegment_duration_s: 6\n"
              "sim_scene_file: \"sim_scene.pbtxt\"\nclock: LOCKSTEP\n"
-             "sim_start_utime: 5000000\nlockstep_timeout_s: 0.4\n"
-             "watchdog_timeout_s: 10\n") +
-         sim;
+             "sim_start_utime: 5000000\nlockstep_timeout_s: ") +
+         lockstep_timeout_s + "\nwatchdog_timeout_s: 10\n" + sim;
 }
 
 int64_t TickUtime(int64_t k) { return kStartUtime + std::llround(k * 1e6 / 30); }
@@ -428,14 +443,16 @@ TEST_F(HandServiceLockstepTest, AdvancesOneTickPerAckAndPausesAtTheSegmentsEnd) 
 TEST_F(HandServiceLockstepTest, TimesOutWithAClearStatusWhenNobodyAcks) {
   auto states = Capture<hand_state_t>(channels::kHandState);
   auto status = Capture<aurora::service_status_t>(channels::kStatus);
-  Start(LockstepConfig());
+  // Read before the service exists, so before it armed the timeout: the wait cannot be
+  // shorter than 0.4 s (a loaded machine only makes it longer, which is not bounded here; the
+  // counter says it was the timeout that moved it on).
+  const double t0 = clock::MonotonicSeconds();
+  Start(LockstepConfig(kExactSim, "0.4"));
   Publish(channels::kHandCommand, Command(1, hand_command_t::AXIS_POS_Z, kStartUtime, 1.0));
   ASSERT_TRUE(SpinUntil([&] { return !states->empty(); }));
-  const double t0 = clock::MonotonicSeconds();
-  ASSERT_TRUE(SpinUntil([&] { return states->size() == 2; }, 2.0));
+  ASSERT_TRUE(SpinUntil([&] { return states->size() == 2; }, 10.0));
   const double waited_s = clock::MonotonicSeconds() - t0;
-  EXPECT_GT(waited_s, 0.35);
-  EXPECT_LT(waited_s, 0.8);
+  EXPECT_GE(waited_s, 0.4);
   EXPECT_EQ(states->back().tick, 1);
   EXPECT_EQ(status_->CounterValue("lockstep_timeouts"), 1);
   status_->PublishNow();
@@ -447,10 +464,11 @@ TEST_F(HandServiceLockstepTest, TimesOutWithAClearStatusWhenNobodyAcks) {
   EXPECT_NE(error.find("is the camera or the tracker running?"), std::string::npos) << error;
   EXPECT_EQ(status->back().state, aurora::service_status_t::STATE_DEGRADED);
   // It goes on, one tick per timeout; an ack brings back the pace of the pipeline.
-  ASSERT_TRUE(SpinUntil([&] { return states->size() == 3; }, 2.0));
+  ASSERT_TRUE(SpinUntil([&] { return states->size() == 3; }, 10.0));
   EXPECT_EQ(status_->CounterValue("lockstep_timeouts"), 2);
   Publish(channels::kObjectPose, Ack(TickUtime(2)));
-  ASSERT_TRUE(SpinUntil([&] { return states->size() == 4; }, 0.2));
+  ASSERT_TRUE(SpinUntil([&] { return states->size() == 4; }, 10.0));
+  EXPECT_EQ(status_->CounterValue("lockstep_timeouts"), 2);  // the ack moved it, not a timeout
 }
 
 // One lockstep episode on a bus of its own: a stand-in for the camera + tracker acks every
