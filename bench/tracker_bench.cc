@@ -19,6 +19,7 @@
 #include "common/clock/clock.h"
 #include "common/config/config_loader.h"
 #include "common/config/rig_calibration.h"
+#include "services/hand/core/sim_hand_backend.h"
 #include "services/hand/proto/hand_options.pb.h"
 #include "services/tracker/core/feature_tracker.h"
 #include "services/tracker/core/segmentation.h"
@@ -327,14 +328,8 @@ int main(int argc, char** argv) {
     const auto hand = aurora::config::LoadConfig<aurora::config::HandOptions>(
         config_dir + "/hand_lockstep.pbtxt");
     const aurora::config::SimHandOptions& sim = hand.sim();
-    so.rotation_rate_deg_s = sim.rotation_rate_deg_s();
     so.gait_period_s = sim.gait_period_s();
-    so.axis_wobble_deg = sim.axis_wobble_deg();
-    so.rate_jitter = sim.rate_jitter();
-    so.drift_mm_per_s = sim.drift_mm_per_s();
-    so.slip_rate_hz = sim.slip_rate_hz();
-    so.slip_rotation_deg = sim.slip_rotation_deg();
-    so.slip_translation_mm = sim.slip_translation_mm();
+    so.motion = aurora::hand::ToObjectMotionOptions(sim, seed);
   }
   so.uniform_albedo = textureless;
   so.noise_free = so_noise_free;

@@ -25,15 +25,16 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--axes", axes, "rotation axes in turn: z (+z), x (-x), y (-y)")
       ->capture_default_str();
-  app.add_option("--rotation-deg-s", so.rotation_rate_deg_s, "rotation rate")
+  app.add_option("--rotation-deg-s", so.motion.rotation_rate_deg_s, "rotation rate")
       ->check(tools::Positive())
       ->capture_default_str();
   app.add_option("--seed", so.seed, "the renderer's noise and the slip")->capture_default_str();
-  app.add_option("--slip-rate-hz", so.slip_rate_hz, "rate of larger slips")
+  app.add_option("--slip-rate-hz", so.motion.slip_rate_hz, "rate of larger slips")
       ->check(tools::NonNegative());
-  app.add_option("--slip-rotation-deg", so.slip_rotation_deg, "size of a slip's rotation")
+  app.add_option("--slip-rotation-deg", so.motion.slip_rotation_deg, "size of a slip's rotation")
       ->check(tools::NonNegative());
-  app.add_option("--slip-translation-mm", so.slip_translation_mm, "size of a slip's translation")
+  app.add_option("--slip-translation-mm", so.motion.slip_translation_mm,
+                 "size of a slip's translation")
       ->check(tools::NonNegative());
   app.add_flag("--textureless", so.uniform_albedo, "uniform albedo");
   app.add_option("--config-dir", config_dir, "where rig_calibration.pbtxt is");

@@ -153,14 +153,26 @@ void WritePngMask(const std::string& path, const Mask8& img) {
   WriteFileBytes(path, EncodePng(img.data.data(), img.width, img.height, 1, 8, 6));
 }
 
-Rgb8 ReadPngRgb(const std::string& path) {
+namespace {
+
+// The PNG file at `path`, decoded; `out` sized to the image it holds, `channels` values a
+// pixel, not yet filled.
+template <class Image>
+DecodedPng ReadPngFile(const std::string& path, int channels, Image* out) {
   const std::vector<uint8_t> bytes = ReadFileBytes(path);
   DecodedPng png = DecodePng(bytes.data(), bytes.size(), path);
-  if (png.bit_depth != 8) throw ImageError(path + ": a colour PNG must be 8-bit");
+  out->width = png.width;
+  out->height = png.height;
+  out->data.resize(static_cast<size_t>(png.width) * png.height * channels);
+  return png;
+}
+
+}  // namespace
+
+Rgb8 ReadPngRgb(const std::string& path) {
   Rgb8 out;
-  out.width = png.width;
-  out.height = png.height;
-  out.data.resize(static_cast<size_t>(png.width) * png.height * 3);
+  const DecodedPng png = ReadPngFile(path, 3, &out);
+  if (png.bit_depth != 8) throw ImageError(path + ": a colour PNG must be 8-bit");
   for (size_t i = 0; i < static_cast<size_t>(png.width) * png.height; ++i) {
     for (int c = 0; c < 3; ++c) {
       out.data[3 * i + c] = png.pixels[png.channels == 1 ? i : 3 * i + c];
@@ -170,29 +182,21 @@ Rgb8 ReadPngRgb(const std::string& path) {
 }
 
 Depth16 ReadPngDepth(const std::string& path) {
-  const std::vector<uint8_t> bytes = ReadFileBytes(path);
-  DecodedPng png = DecodePng(bytes.data(), bytes.size(), path);
+  Depth16 out;
+  const DecodedPng png = ReadPngFile(path, 1, &out);
   if (png.bit_depth != 16 || png.channels != 1) {
     throw ImageError(
         path + ": a depth PNG must be 16-bit single-channel (millimetres), this one is " +
         std::to_string(png.channels) + " channel(s) at " + std::to_string(png.bit_depth) + " bit");
   }
-  Depth16 out;
-  out.width = png.width;
-  out.height = png.height;
-  out.data.resize(static_cast<size_t>(png.width) * png.height);
   std::memcpy(out.data.data(), png.pixels.data(), png.pixels.size());
   return out;
 }
 
 Mask8 ReadPngMask(const std::string& path) {
-  const std::vector<uint8_t> bytes = ReadFileBytes(path);
-  DecodedPng png = DecodePng(bytes.data(), bytes.size(), path);
-  if (png.bit_depth != 8) throw ImageError(path + ": a mask PNG must be 8-bit");
   Mask8 out;
-  out.width = png.width;
-  out.height = png.height;
-  out.data.resize(static_cast<size_t>(png.width) * png.height);
+  const DecodedPng png = ReadPngFile(path, 1, &out);
+  if (png.bit_depth != 8) throw ImageError(path + ": a mask PNG must be 8-bit");
   for (size_t i = 0; i < out.data.size(); ++i) {
     bool on = false;
     for (int c = 0; c < png.channels; ++c) on = on || png.pixels[png.channels * i + c] != 0;

@@ -20,7 +20,7 @@ constexpr double kTimeEpsilon_s = 1e-9;
 
 ObjectMotion::ObjectMotion(const ObjectMotionOptions& options,
                            const Eigen::Isometry3d& X_WO_initial)
-    : options_(options), rng_(options.seed), rng_seed_(options.seed), X_WO_(X_WO_initial) {}
+    : options_(options), rng_(options.seed), rng_seed_(options.seed), m_{X_WO_initial} {}
 
 double ObjectMotion::Uniform() {
   ++rng_draws_;
@@ -52,11 +52,11 @@ void ObjectMotion::StartSegment(Axis axis, double duration_s) {
     return;
   }
   if (!(duration_s > 0)) throw std::invalid_argument("ObjectMotion: segment duration must be > 0");
-  axis_ = axis;
-  rotating_ = true;
-  done_ = false;
-  elapsed_s_ = 0;
-  duration_s_ = duration_s;
+  m_.axis = axis;
+  m_.rotating = true;
+  m_.done = false;
+  m_.elapsed_s = 0;
+  m_.duration_s = duration_s;
 
   // Axis wobble: a tilt vector across the commanded axis a, tilt angle = its length.
   const Eigen::Vector3d a = AxisDirection_W(axis);
@@ -66,26 +66,17 @@ void ObjectMotion::StartSegment(Axis axis, double duration_s) {
   const double tilt_u = Normal();  // separate statements: a fixed order of draws
   const double tilt_v = Normal();
   const Eigen::Vector3d tilt = sigma * (tilt_u * u + tilt_v * v);
-  axis_W_ = a;
-  if (tilt.norm() > 0) axis_W_ = Eigen::AngleAxisd(tilt.norm(), a.cross(tilt).normalized()) * a;
+  m_.axis_W = a;
+  if (tilt.norm() > 0) m_.axis_W = Eigen::AngleAxisd(tilt.norm(), a.cross(tilt).normalized()) * a;
 
-  rate_rad_s_ = std::max(
+  m_.rate_rad_s = std::max(
       0.0, DegToRad(options_.rotation_rate_deg_s) * (1.0 + options_.rate_jitter * Normal()));
-  next_slip_in_s_ = DrawSlipWait_s();
+  m_.next_slip_in_s = DrawSlipWait_s();
 }
 
 ObjectMotion::State ObjectMotion::Save() const {
   State s;
-  s.X_WO = X_WO_;
-  s.axis = axis_;
-  s.rotating = rotating_;
-  s.done = done_;
-  s.elapsed_s = elapsed_s_;
-  s.duration_s = duration_s_;
-  s.axis_W = axis_W_;
-  s.rate_rad_s = rate_rad_s_;
-  s.next_slip_in_s = next_slip_in_s_;
-  s.slip_count = slip_count_;
+  static_cast<Motion&>(s) = m_;
   if (rng_counted_) {
     s.rng_seed = rng_seed_;
     s.rng_draws = rng_draws_;
@@ -116,65 +107,56 @@ void ObjectMotion::Restore(const State& s) {
   rng_counted_ = s.rng.empty();
   rng_seed_ = s.rng_seed;
   rng_draws_ = rng_counted_ ? s.rng_draws : 0;
-  X_WO_ = s.X_WO;
-  axis_ = s.axis;
-  rotating_ = s.rotating;
-  done_ = s.done;
-  elapsed_s_ = s.elapsed_s;
-  duration_s_ = s.duration_s;
-  axis_W_ = s.axis_W;
-  rate_rad_s_ = s.rate_rad_s;
-  next_slip_in_s_ = s.next_slip_in_s;
-  slip_count_ = s.slip_count;
+  m_ = s;  // the Motion part
 }
 
 void ObjectMotion::Stop() {
-  rotating_ = false;
-  done_ = false;
-  axis_ = Axis::kStop;
+  m_.rotating = false;
+  m_.done = false;
+  m_.axis = Axis::kStop;
 }
 
 double ObjectMotion::segment_progress() const {
-  if (duration_s_ <= 0) return 0;
-  return std::clamp(elapsed_s_ / duration_s_, 0.0, 1.0);
+  if (m_.duration_s <= 0) return 0;
+  return std::clamp(m_.elapsed_s / m_.duration_s, 0.0, 1.0);
 }
 
 void ObjectMotion::Slip() {
-  ++slip_count_;
+  ++m_.slip_count;
   if (options_.slip_rotation_deg > 0) {
     const double angle = DegToRad((0.5 + Uniform()) * options_.slip_rotation_deg);
     const Eigen::Vector3d k = RandomUnitVector();
-    X_WO_.linear() = Eigen::AngleAxisd(angle, k).matrix() * X_WO_.linear();
+    m_.X_WO.linear() = Eigen::AngleAxisd(angle, k).matrix() * m_.X_WO.linear();
   }
   if (options_.slip_translation_mm > 0) {
     const double length_m = (0.5 + Uniform()) * options_.slip_translation_mm * 1e-3;
-    X_WO_.translation() += length_m * RandomUnitVector();
+    m_.X_WO.translation() += length_m * RandomUnitVector();
   }
 }
 
 void ObjectMotion::Step(double dt_s) {
-  if (!rotating_ || !(dt_s > 0)) return;
-  const double dt = std::min(dt_s, duration_s_ - elapsed_s_);
+  if (!m_.rotating || !(dt_s > 0)) return;
+  const double dt = std::min(dt_s, m_.duration_s - m_.elapsed_s);
   if (dt > 0) {
-    // The rotation about axis_W_ through the object's centre: R_WO <- R(axis, rate dt) R_WO,
+    // The rotation about axis_W through the object's centre: R_WO <- R(axis, rate dt) R_WO,
     // the centre (origin of O) unchanged.
-    X_WO_.linear() = Eigen::AngleAxisd(rate_rad_s_ * dt, axis_W_).matrix() * X_WO_.linear();
+    m_.X_WO.linear() = Eigen::AngleAxisd(m_.rate_rad_s * dt, m_.axis_W).matrix() * m_.X_WO.linear();
     if (options_.drift_mm_per_s > 0) {
       const double sigma_m = options_.drift_mm_per_s * 1e-3 * std::sqrt(dt);
       const double dx = Normal(), dy = Normal(), dz = Normal();
-      X_WO_.translation() += sigma_m * Eigen::Vector3d(dx, dy, dz);
+      m_.X_WO.translation() += sigma_m * Eigen::Vector3d(dx, dy, dz);
     }
-    next_slip_in_s_ -= dt;
-    while (next_slip_in_s_ <= 0) {
+    m_.next_slip_in_s -= dt;
+    while (m_.next_slip_in_s <= 0) {
       Slip();
-      next_slip_in_s_ += DrawSlipWait_s();
+      m_.next_slip_in_s += DrawSlipWait_s();
     }
-    elapsed_s_ += dt;
+    m_.elapsed_s += dt;
   }
-  if (elapsed_s_ >= duration_s_ - kTimeEpsilon_s) {
-    elapsed_s_ = duration_s_;
-    rotating_ = false;
-    done_ = true;
+  if (m_.elapsed_s >= m_.duration_s - kTimeEpsilon_s) {
+    m_.elapsed_s = m_.duration_s;
+    m_.rotating = false;
+    m_.done = true;
   }
 }
 

@@ -46,26 +46,25 @@ class ObjectMotion {
   // Advances time by `dt_s`; the object moves only while a segment runs (to its end).
   void Step(double dt_s);
 
-  const Eigen::Isometry3d& X_WO() const { return X_WO_; }
+  const Eigen::Isometry3d& X_WO() const { return m_.X_WO; }
   // The commanded axis of the current or last segment; kStop before any and after Stop().
-  Axis axis() const { return axis_; }
-  bool rotating() const { return rotating_; }
+  Axis axis() const { return m_.axis; }
+  bool rotating() const { return m_.rotating; }
   // Share of the current/last segment's duration done, 0..1.
   double segment_progress() const;
   // The last segment ran its full duration.
-  bool segment_done() const { return done_; }
-  double segment_elapsed_s() const { return elapsed_s_; }
-  double segment_duration_s() const { return duration_s_; }
+  bool segment_done() const { return m_.done; }
+  double segment_elapsed_s() const { return m_.elapsed_s; }
+  double segment_duration_s() const { return m_.duration_s; }
 
   // The segment's actual axis (with its wobble) and rate (with its jitter), and the slips
   // so far: for tests and logs.
-  const Eigen::Vector3d& segment_axis_W() const { return axis_W_; }
-  double segment_rate_rad_s() const { return rate_rad_s_; }
-  int64_t slip_count() const { return slip_count_; }
+  const Eigen::Vector3d& segment_axis_W() const { return m_.axis_W; }
+  double segment_rate_rad_s() const { return m_.rate_rad_s; }
+  int64_t slip_count() const { return m_.slip_count; }
 
-  // Everything that moves: a simulated hand restarted from its checkpoint goes on from here
-  // (the object where it was, the segment in progress, the same slip stream).
-  struct State {
+  // What moves: the object, the segment in progress, the slips so far.
+  struct Motion {
     Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
     Axis axis = Axis::kStop;
     bool rotating = false;
@@ -76,6 +75,10 @@ class ObjectMotion {
     double rate_rad_s = 0;
     double next_slip_in_s = 0;
     int64_t slip_count = 0;
+  };
+  // Everything that moves: a simulated hand restarted from its checkpoint goes on from here
+  // (the object where it was, the segment in progress, the same slip stream).
+  struct State : Motion {
     // The generator: seeded with rng_seed, then rng_draws draws (a few bytes instead of the
     // ~6 KB of its text state). `rng`, the state as operator<< writes it, is used instead
     // when not empty (a state saved before the draws were counted, and what Save() writes
@@ -105,16 +108,7 @@ class ObjectMotion {
   uint64_t rng_seed_;
   int64_t rng_draws_ = 0;    // draws since rng_seed_ ...
   bool rng_counted_ = true;  // ... unless restored from a text state
-  Eigen::Isometry3d X_WO_;
-  Axis axis_ = Axis::kStop;
-  bool rotating_ = false;
-  bool done_ = false;
-  double elapsed_s_ = 0;
-  double duration_s_ = 0;
-  Eigen::Vector3d axis_W_ = Eigen::Vector3d::Zero();
-  double rate_rad_s_ = 0;
-  double next_slip_in_s_ = 0;
-  int64_t slip_count_ = 0;
+  Motion m_;                 // (what Save and Restore copy whole)
 };
 
 }  // namespace aurora::sim

@@ -34,20 +34,14 @@ struct SimSequenceOptions {
   double object_size_m = 0;
   std::vector<SimSegment> segments = {{sim::Axis::kPosZ, 2}, {sim::Axis::kNegX, 2}};
   double frame_rate_hz = 30;
-  double rotation_rate_deg_s = 30;
   double gait_period_s = 1.5;
   bool uniform_albedo = false;
   bool noise_free = false;  // no depth noise (diagnostics)
+  // The renderer's noise and the motion's slip (motion.seed is not used).
   uint64_t seed = 1;
-  // Slip of the object in the hand (sim::ObjectMotionOptions).
-  double slip_rate_hz = 0;
-  double slip_rotation_deg = 0;
-  double slip_translation_mm = 0;
-  // The executor's imperfections (sim::ObjectMotionOptions; config/hand_lockstep.pbtxt's sim
-  // block has 3 deg, 0.1, 0.3 mm/s).
-  double axis_wobble_deg = 0;
-  double rate_jitter = 0;
-  double drift_mm_per_s = 0;
+  // The rate, the slip and the executor's imperfections (config/hand_lockstep.pbtxt's sim
+  // block has 3 deg, 0.1, 0.3 mm/s; hand::ToObjectMotionOptions maps it).
+  sim::ObjectMotionOptions motion;
 };
 
 // Renders the frames one by one (Next), from the hold pose at the start.
@@ -95,14 +89,7 @@ class SimSequence {
 
  private:
   static sim::ObjectMotionOptions MotionOptions(const SimSequenceOptions& o) {
-    sim::ObjectMotionOptions m;
-    m.rotation_rate_deg_s = o.rotation_rate_deg_s;
-    m.slip_rate_hz = o.slip_rate_hz;
-    m.slip_rotation_deg = o.slip_rotation_deg;
-    m.slip_translation_mm = o.slip_translation_mm;
-    m.axis_wobble_deg = o.axis_wobble_deg;
-    m.rate_jitter = o.rate_jitter;
-    m.drift_mm_per_s = o.drift_mm_per_s;
+    sim::ObjectMotionOptions m = o.motion;
     m.seed = o.seed;
     return m;
   }

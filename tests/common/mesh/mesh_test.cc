@@ -95,6 +95,14 @@ class MeshFileTest : public ::testing::Test {
     return "";
   }
 
+  // A file `name` holding `contents` is refused with an error that names it and says `why`
+  // (and `detail`, where given).
+  void ExpectRefused(const std::string& name, const std::string& contents, const std::string& why,
+                     const std::string& detail = "") {
+    const std::string path = Write(name, contents);
+    EXPECT_THAT(ErrorOf(path), AllOf(HasSubstr(path), HasSubstr(why), HasSubstr(detail))) << name;
+  }
+
   std::filesystem::path dir_;
 };
 
@@ -431,23 +439,21 @@ TEST_F(MeshIoTest, LoadsAnStlTetrahedronWithItsCornersJoined) {
 // Assimp allocates what a header declares; a count the file cannot hold is refused before it
 // reads (fuzz.mesh found a 40-byte OFF file that asked for 38 GB).
 TEST_F(MeshIoTest, HeaderCountsTheFileCannotHoldAreRefused) {
-  const std::string off = Write("huge.off", "\n333333333333\n333333333333033333,033333,");
-  EXPECT_THAT(ErrorOf(off), AllOf(HasSubstr(off), HasSubstr("declares 333333333333 vertices")));
-  const std::string glued = Write("glued.off", "OFF3333313333333\n3");
-  EXPECT_THAT(ErrorOf(glued), AllOf(HasSubstr(glued), HasSubstr("3333313333333 vertices")));
-  const std::string keyword = Write("huge2.off", "OFF\n4 900000000 0\n0 0 0\n");
-  EXPECT_THAT(ErrorOf(keyword), AllOf(HasSubstr(keyword), HasSubstr("900000000 faces")));
-  const std::string ply = Write("huge.ply",
-                                "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\n"
-                                "property float x\nproperty float y\nproperty float z\n"
-                                "end_header\n0123456789ab");
-  EXPECT_THAT(ErrorOf(ply), AllOf(HasSubstr(ply), HasSubstr("declares 4000000000 elements")));
-  const std::string ascii = Write("huge_ascii.ply",
-                                  "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
-                                  "property float y\nproperty float z\nelement face 100000\n"
-                                  "property list uchar int vertex_indices\nend_header\n"
-                                  "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
-  EXPECT_THAT(ErrorOf(ascii), AllOf(HasSubstr(ascii), HasSubstr("declares 100000 elements")));
+  ExpectRefused("huge.off", "\n333333333333\n333333333333033333,033333,",
+                "declares 333333333333 vertices");
+  ExpectRefused("glued.off", "OFF3333313333333\n3", "3333313333333 vertices");
+  ExpectRefused("huge2.off", "OFF\n4 900000000 0\n0 0 0\n", "900000000 faces");
+  ExpectRefused("huge.ply",
+                "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\n"
+                "property float x\nproperty float y\nproperty float z\n"
+                "end_header\n0123456789ab",
+                "declares 4000000000 elements");
+  ExpectRefused("huge_ascii.ply",
+                "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                "property float y\nproperty float z\nelement face 100000\n"
+                "property list uchar int vertex_indices\nend_header\n"
+                "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+                "declares 100000 elements");
   // The exact counts a small file holds still load (the tetrahedron of LoadsAnOffTetrahedron).
   const std::string tight = Write("tight.off",
                                   "OFF 4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
@@ -464,39 +470,31 @@ TEST_F(MeshIoTest, GarbageFile) {
   std::string bytes;
   std::mt19937 rng(7);
   for (int i = 0; i < 2000; ++i) bytes.push_back(static_cast<char>(rng() & 0xFF));
-  const std::string path = Write("garbage.dat", bytes);
-  EXPECT_THAT(ErrorOf(path), AllOf(HasSubstr(path), HasSubstr("unknown format")));
-  const std::string ply = Write("garbage.ply", bytes);
-  EXPECT_THAT(ErrorOf(ply), AllOf(HasSubstr(ply), HasSubstr("format")));
+  ExpectRefused("garbage.dat", bytes, "unknown format");
+  ExpectRefused("garbage.ply", bytes, "format");
 }
 
 TEST_F(MeshIoTest, EmptyObj) {
-  const std::string path = Write("empty.obj", "");
-  EXPECT_THAT(ErrorOf(path), AllOf(HasSubstr(path), HasSubstr("no triangles")));
-  const std::string points = Write("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n");
-  EXPECT_THAT(ErrorOf(points), AllOf(HasSubstr(points), HasSubstr("no triangles")));
+  ExpectRefused("empty.obj", "", "no triangles");
+  ExpectRefused("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n", "no triangles");
 }
 
 TEST_F(MeshIoTest, DegenerateObj) {
-  const std::string line = Write("line.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
-  EXPECT_THAT(ErrorOf(line), AllOf(HasSubstr(line), HasSubstr("degenerate")));
+  ExpectRefused("line.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "degenerate");
   // Collinear along three axes: the bounding box has volume, the surface none.
-  const std::string spikes = Write("spikes.obj",
-                                   "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nv 0 2 0\nv 0 0 1\n"
-                                   "v 0 0 2\nf 1 2 3\nf 1 4 5\nf 1 6 7\n");
-  EXPECT_THAT(ErrorOf(spikes),
-              AllOf(HasSubstr(spikes), HasSubstr("degenerate"), HasSubstr("area is zero")));
-  const std::string flat =
-      Write("flat.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n");
-  EXPECT_THAT(ErrorOf(flat),
-              AllOf(HasSubstr(flat), HasSubstr("degenerate"), HasSubstr("zero-length side")));
+  ExpectRefused("spikes.obj",
+                "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nv 0 2 0\nv 0 0 1\n"
+                "v 0 0 2\nf 1 2 3\nf 1 4 5\nf 1 6 7\n",
+                "degenerate", "area is zero");
+  ExpectRefused("flat.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n", "degenerate",
+                "zero-length side");
 }
 
 TEST_F(MeshIoTest, NonFiniteCoordinates) {
-  const std::string path = Write("nan.obj",
-                                 "v nan 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n"
-                                 "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n");
-  EXPECT_THAT(ErrorOf(path), AllOf(HasSubstr(path), HasSubstr("non-finite")));
+  ExpectRefused("nan.obj",
+                "v nan 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n"
+                "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+                "non-finite");
 }
 
 // ---------------------------------------------------------------------------------------

@@ -90,6 +90,17 @@ void ExpectBackRevealingActionsWin(const Decision& d, const std::string& what, f
   EXPECT_NEAR(d.nbv_dir_O.norm(), 1.0, 1e-6);
 }
 
+// The strategy with its default options (views swept over the segment) and with the end view
+// only: the back-revealing actions win by these factors.
+template <class Strategy, class Options>
+void ExpectSweepAndEndViewRevealTheBack(const PlanningInput& input, float sweep_factor,
+                                        float end_view_factor) {
+  ExpectBackRevealingActionsWin(Strategy().Plan(input), "segment sweep", sweep_factor);
+  Options end_view_only;
+  end_view_only.set_views_per_segment(1);
+  ExpectBackRevealingActionsWin(Strategy(end_view_only).Plan(input), "end view", end_view_factor);
+}
+
 TEST_F(BaselineStrategiesTest, PredictedCameraOrbitsTheObjectTheOtherWay) {
   const Eigen::Vector3d p_WC = input_.X_WC.translation();  // (0, -0.55, 0.10)
   // X_WO = I, half turns: about x (y, z flip), about z (x, y flip), about y (x, z flip).
@@ -196,10 +207,8 @@ TEST_F(BaselineStrategiesTest, RandomIsDeterministicPerSeedAndCoversEveryAction)
 
 TEST_F(BaselineStrategiesTest, VolumetricIgPrefersTurningTheUnseenSideToTheCamera) {
   HalfObservedSphere();
-  ExpectBackRevealingActionsWin(VolumetricIgStrategy().Plan(input_), "segment sweep", 3);
-  config::VolumetricIgOptions end_view_only;
-  end_view_only.set_views_per_segment(1);
-  ExpectBackRevealingActionsWin(VolumetricIgStrategy(end_view_only).Plan(input_), "end view", 3);
+  ExpectSweepAndEndViewRevealTheBack<VolumetricIgStrategy, config::VolumetricIgOptions>(input_, 3,
+                                                                                        3);
   config::VolumetricIgOptions rear_side;
   rear_side.set_rear_side_weight(0.5);
   // Rear-side cells reward looking at the seen face too (the unknown inside lies behind it).
@@ -208,10 +217,7 @@ TEST_F(BaselineStrategiesTest, VolumetricIgPrefersTurningTheUnseenSideToTheCamer
 
 TEST_F(BaselineStrategiesTest, PbNbvPrefersTurningTheUnseenSideToTheCamera) {
   HalfObservedSphere();
-  ExpectBackRevealingActionsWin(PbNbvStrategy().Plan(input_), "segment sweep", 1.8f);
-  config::PbNbvOptions end_view_only;
-  end_view_only.set_views_per_segment(1);
-  ExpectBackRevealingActionsWin(PbNbvStrategy(end_view_only).Plan(input_), "end view", 1.4f);
+  ExpectSweepAndEndViewRevealTheBack<PbNbvStrategy, config::PbNbvOptions>(input_, 1.8f, 1.4f);
 }
 
 TEST_F(BaselineStrategiesTest, FullyObservedSphereLeavesNearlyNothingToGain) {

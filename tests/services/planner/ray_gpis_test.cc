@@ -257,21 +257,24 @@ void Plate(bool with_bottom, std::vector<Eigen::Vector3f>* points,
   }
 }
 
-TEST_F(RayGpisTest, FromTheBoxCentreEveryRayOfAThinPlateHitsAtTheCentre) {
-  Configure("num_directions: 256");
+// The field of the plate with every face seen, under the options in `config_text`.
+RayField WholePlateField(const std::string& config_text) {
+  config::RayGpisOptions options;
+  config::ParseConfigText(config_text, "ray_gpis", &options);
   std::vector<Eigen::Vector3f> points, dirs;
   Plate(true, &points, &dirs);
-  const RayField f = dut_->Compute(points, dirs);
+  return RayGpis(options).Compute(points, dirs);
+}
+
+TEST(RayGpisPlateTest, FromTheBoxCentreEveryRayOfAThinPlateHitsAtTheCentre) {
+  const RayField f = WholePlateField("num_directions: 256");
   EXPECT_EQ(f.num_hits, 256);
   for (size_t i = 0; i < f.u.size(); ++i)
     EXPECT_EQ(f.t0[i], 0.0) << i;  // c is 3 mm from both faces
 }
 
-TEST_F(RayGpisTest, OutsideInAnchorsAThinPlateOnItsSurface) {
-  Configure("num_directions: 256\nray_origin: OUTSIDE_IN");
-  std::vector<Eigen::Vector3f> points, dirs;
-  Plate(true, &points, &dirs);
-  const RayField f = dut_->Compute(points, dirs);
+TEST(RayGpisPlateTest, OutsideInAnchorsAThinPlateOnItsSurface) {
+  const RayField f = WholePlateField("num_directions: 256\nray_origin: OUTSIDE_IN");
   ASSERT_EQ(f.num_hits, 256);
   const double dt_m = 2.2 / 127 * f.r_m;
   int checked = 0;
