@@ -18,6 +18,7 @@ namespace {
 
 constexpr int kTruthSamples = 4000;
 constexpr uint64_t kTruthSeed = 3;
+constexpr int kChildGaveUp = 3;  // the exit status of a child that ran past the wall-clock limit
 
 struct ChildResult {
   double f5 = 0, coverage = 0;
@@ -70,7 +71,7 @@ void Rollouts::ReplaceNotifyPipe() {
   }
 }
 
-void Rollouts::ChildGiveUp() { _exit(3); }
+void Rollouts::ChildGiveUp() { _exit(kChildGaveUp); }
 
 void Rollouts::OnEnd(const planner::PlanningInput& input) {
   if (!in_child_ || child_done_) return;
@@ -112,6 +113,7 @@ void Rollouts::RollOut() {
   step.scores = d.scores;
   std::array<ChildResult, 3> results{};
   std::array<bool, 3> ok{};
+  std::array<std::string, 3> why{};
   std::fflush(nullptr);  // nothing buffered may be written twice
   for (size_t first = 0; first < planner::kActions.size(); first += parallel_) {
     std::vector<std::pair<pid_t, int>> running;  // (pid, read fd) per action
@@ -145,12 +147,22 @@ void Rollouts::RollOut() {
       const size_t a = first + i;
       ok[a] = n == static_cast<ssize_t>(sizeof(r)) && WIFEXITED(status) && WEXITSTATUS(status) == 0;
       if (ok[a]) results[a] = r;
+      if (WIFSIGNALED(status)) {
+        why[a] = "its child was killed by signal " + std::to_string(WTERMSIG(status));
+      } else if (WIFEXITED(status) && WEXITSTATUS(status) == kChildGaveUp) {
+        why[a] = "its child ran past the episode's wall-clock limit (--wall-limit-s)";
+      } else if (WIFEXITED(status) && WEXITSTATUS(status) != 0) {
+        why[a] = "its child exited with status " + std::to_string(WEXITSTATUS(status));
+      } else if (!ok[a]) {
+        why[a] = "its child sent " + std::to_string(n) + " of " + std::to_string(sizeof(r)) +
+                 " bytes of its result";
+      }
     }
   }
   for (size_t a = 0; a < 3; ++a) {
     if (!ok[a])
       throw std::runtime_error("rollouts: the rollout of action " + std::to_string(a) +
-                               " at step " + std::to_string(step.step) + " failed");
+                               " at step " + std::to_string(step.step) + " failed: " + why[a]);
     step.f5_gain[a] = results[a].f5 - step.f5_before;
     step.coverage_gain[a] = results[a].coverage - step.coverage_before;
   }

@@ -96,13 +96,18 @@ std::string PrepareOutDir(const std::string& out_dir, bool needs_fresh_run_dir) 
   return "";
 }
 
+double WallLimitS(const RunRequest& request) {
+  if (request.wall_limit_s > 0) return request.wall_limit_s;
+  return request.in_process ? kInProcessWallLimitS : kMultiProcessWallLimitS;
+}
+
 EpisodeRecord RunEpisode(const RunRequest& request, std::string* log) {
   EpisodeSpec spec = request.spec;
   spec.work_dir = request.out_dir;
   log->clear();
-  if (request.in_process) return RunInProcess(spec);
+  if (request.in_process) return RunInProcess(spec, WallLimitS(request));
   WriteEpisodeConfigs(spec, request.out_dir + "/config", EpisodeMode::kMultiProcess);
-  return RunMultiProcess(request.out_dir, request.wall_limit_s, log);
+  return RunMultiProcess(request.out_dir, WallLimitS(request), log);
 }
 
 namespace {

@@ -9,12 +9,20 @@
 namespace aurora::eval {
 
 // One episode as aurora-run asks for it.
+inline constexpr double kInProcessWallLimitS = 300;
+inline constexpr double kMultiProcessWallLimitS = 600;
+
 struct RunRequest {
   EpisodeSpec spec;         // spec.work_dir: set to out_dir by RunEpisode
   std::string out_dir;      // the report, the configs and (multi-process) the recording
   bool in_process = false;  // one memq:// process; else procman/sim.pmd, one process each
-  double wall_limit_s = 600;
+  // The episode's wall-clock limit (a safety net against a stall; a loaded or niced machine
+  // needs more): 0 is the mode's default, kInProcessWallLimitS or kMultiProcessWallLimitS.
+  double wall_limit_s = 0;
 };
+
+// The wall-clock limit `request` runs under (its own, or its mode's default).
+double WallLimitS(const RunRequest& request);
 
 // Why `request` cannot run, "" when it can: no out dir, a budget not > 0, an unknown planner
 // (the message lists the built ones), rollouts without in-process. Looks at nothing on disk.

@@ -69,6 +69,11 @@ class Episode:
         return os.path.join(root, self.planner, f"{object_label(self.obj)}-s{self.seed}")
 
 
+# aurora-run --wall-limit-s for every episode (None: aurora-run's default, 300 s in process);
+# a loaded or niced machine needs more (aurora-experiments --wall-limit-s).
+WALL_LIMIT_S = None
+
+
 def episode_command(bin_dir, ep, out):
     path, size = split_object(ep.obj, ep.object_size_m)
     cmd = [os.path.join(bin_dir, "aurora-run"), "--object", path, "--planner", ep.strategy or ep.planner,
@@ -82,6 +87,8 @@ def episode_command(bin_dir, ep, out):
         cmd.append("--true-poses")
     if ep.config_dir:
         cmd += ["--config-dir", ep.config_dir]
+    if WALL_LIMIT_S:
+        cmd += ["--wall-limit-s", f"{WALL_LIMIT_S:g}"]
     return cmd
 
 

@@ -101,6 +101,10 @@ int main(int argc, char** argv) {
                  "PlannerOptions text merged over the shipped planner.pbtxt, e.g. "
                  "'ray_gpis { nbv_mapping: REACH }'");
   app.add_option("--out", request.out_dir, "the report's folder")->required();
+  app.add_option("--wall-limit-s", request.wall_limit_s,
+                 "give up on an episode (and a rollout's child) this long after its start "
+                 "(default 300 in process, 600 otherwise)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--config-dir", request.spec.config_dir,
                  "the configs each episode's own are made from (default: AURORA_CONFIG_DIR, else "
                  "the shipped config/)")
@@ -126,8 +130,14 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     return Fail(e.what(), 1);
   }
-  if (!r.finished)
-    return Fail("the episode did not finish (no mesh) within the wall-clock limit", 1);
+  if (!r.finished) {
+    char why[200];
+    std::snprintf(why, sizeof(why),
+                  "the episode did not finish (no mesh) within the wall-clock limit of %g s "
+                  "(--wall-limit-s; a loaded or niced machine needs more)",
+                  eval::WallLimitS(request));
+    return Fail(why, 1);
+  }
   eval::ReportInfo info = eval::InfoFor(request, log);
   info.compare_poisson = compare_poisson;
   try {

@@ -28,6 +28,22 @@ class RunEpisodeTest : public ::testing::Test {
   RunRequest request_;
 };
 
+// The wall-clock limit is the mode's default unless the request sets one, and an in-process
+// episode that cannot finish within it ends unfinished (no mesh) instead of running on.
+TEST_F(RunEpisodeTest, TheWallClockLimitIsTheModesDefaultOrTheRequestsAndIsKept) {
+  EXPECT_DOUBLE_EQ(WallLimitS(request_), kInProcessWallLimitS);
+  RunRequest multi = request_;
+  multi.in_process = false;
+  EXPECT_DOUBLE_EQ(WallLimitS(multi), kMultiProcessWallLimitS);
+  RunRequest tight = request_;
+  tight.wall_limit_s = 0.3;  // a 6 s episode takes more than 0.3 s of wall time anywhere
+  EXPECT_DOUBLE_EQ(WallLimitS(tight), 0.3);
+  std::string log;
+  const EpisodeRecord r = RunEpisode(tight, &log);
+  EXPECT_FALSE(r.finished);
+  EXPECT_LT(r.wall_s, 60.0);  // gave up at the limit, not at the default (300 s)
+}
+
 TEST_F(RunEpisodeTest, AGoodRequestIsAccepted) { EXPECT_EQ(CheckRunRequest(request_), ""); }
 
 TEST_F(RunEpisodeTest, BadRequestsSayWhatIsWrong) {
