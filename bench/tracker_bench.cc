@@ -97,12 +97,15 @@ Result RunSequence(const aurora::config::Rig& rig, const aurora::config::Tracker
     const double t_s = i / so.frame_rate_hz;
     const double w0 = MonotonicSeconds();
     const double t0 = ThreadCpuSeconds();
-    const aurora::image::Mask8 mask = g_true_mask ? f.mask : segmentation.Segment(f.depth, q);
+    aurora::image::Mask8 removed;
+    const aurora::image::Mask8 mask =
+        g_true_mask ? f.mask : segmentation.Segment(f.depth, q, nullptr, &removed);
     const double t1 = ThreadCpuSeconds();
     aurora::tracker::TrackerInput in;
     in.color = &f.color;
     in.depth = &f.depth;
     in.mask = &mask;
+    in.removed = g_true_mask ? nullptr : &removed;
     in.camera = rig.camera;
     const aurora::tracker::TrackResult t = tracker.Track(in);
     const double t2 = ThreadCpuSeconds();

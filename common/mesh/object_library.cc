@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <utility>
@@ -297,10 +298,19 @@ const std::array<BuiltIn, 6>& BuiltIns() {
   return kBuiltIns;
 }
 
-// A stable seed for a user mesh: FNV-1a of its path.
-uint32_t SeedOf(const std::string& text) {
+// A stable seed for a user mesh: FNV-1a of the file's bytes. (It was of the path: the same
+// mesh in another checkout, or given by another path, had another texture and so tracked
+// differently — the held-out user meshes did not reproduce between worktrees.)
+uint32_t SeedOfFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw MeshError("cannot read mesh file '" + path + "'");
   uint32_t h = 2166136261u;
-  for (unsigned char c : text) h = (h ^ c) * 16777619u;
+  char buf[65536];
+  while (in.read(buf, sizeof(buf)) || in.gcount() > 0) {
+    for (std::streamsize i = 0; i < in.gcount(); ++i) {
+      h = (h ^ static_cast<unsigned char>(buf[i])) * 16777619u;
+    }
+  }
   return h;
 }
 
@@ -333,7 +343,7 @@ ObjectModel MakeObject(const std::string& name_or_path, double largest_side_m) {
           "': neither a built-in object nor an existing mesh file; known objects: " + known);
     }
     model.mesh = LoadMesh(name_or_path);
-    model.texture_seed = SeedOf(name_or_path);
+    model.texture_seed = SeedOfFile(name_or_path);
   }
   CenterOnBoundingBox(&model.mesh);
   if (largest_side_m > 0) ScaleToLargestSide(largest_side_m, &model.mesh);

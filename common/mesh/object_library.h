@@ -13,7 +13,7 @@ namespace aurora::mesh {
 struct ObjectModel {
   std::string name;  // "cube", ... or the file path
   TriangleMesh mesh;
-  uint32_t texture_seed = 0;
+  uint32_t texture_seed = 0;  // a user mesh: of its file's content (not its path)
 };
 
 // The paper's six objects: cube, corner_block, l_block, pepper, cylinder, cross_block.

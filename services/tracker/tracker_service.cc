@@ -329,8 +329,9 @@ bool TrackerService::AtSegmentEnd(const HandJoints* h) const {
 std::optional<image::Mask8> TrackerService::FrameMask(
     const aurora::rgbd_frame_t& frame, const HandJoints* hand, const image::Depth16& depth,
     const std::optional<image::Mask8>& mask_true) {
+  removed_ = image::Mask8{};
   if (options_.mask_source() != config::TrackerOptions::SEGMENTATION) return mask_true;
-  return segmentation_->Segment(depth, JointsFor(frame, hand), &segmentation_stats_);
+  return segmentation_->Segment(depth, JointsFor(frame, hand), &segmentation_stats_, &removed_);
 }
 
 void TrackerService::Trace(const aurora::object_pose_t& pose) {
@@ -469,6 +470,7 @@ void TrackerService::OnFrame(const aurora::rgbd_frame_t& frame) {
       input.color = &color;
       input.depth = &depth;
       input.mask = mask ? &*mask : nullptr;
+      input.removed = removed_.data.empty() ? nullptr : &removed_;
       input.camera = wire::FromLcm(frame.depth_intrinsics);
     }
     X_CO = pose_source_->Estimate(input);

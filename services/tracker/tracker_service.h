@@ -125,6 +125,8 @@ class TrackerService {
   std::deque<HandJoints> hand_states_;          // the latest, oldest first
   std::array<int64_t, 1001> iou_histogram_{};   // frames by IoU in thousandths
   int64_t restarts_seen_ = 0;
+  // The last segmented frame's pixels removed as the hand's or flying (the view check's).
+  image::Mask8 removed_;
   std::string state_path_;                               // "": no checkpoint (AURORA_RUN_DIR unset)
   std::string keyframe_dir_;                             // the pool on disk
   std::optional<config::TrackerCheckpoint> checkpoint_;  // read at start, until the first frame

@@ -83,6 +83,13 @@ class FrameImages {
     return u >= 0 && v >= 0 && u < width() && v < height() &&
            in_.mask->data[static_cast<size_t>(v) * width() + u] != 0;
   }
+  bool InImage(int u, int v) const { return u >= 0 && v >= 0 && u < width() && v < height(); }
+  // Removed by the segmentation as the hand's (TrackerInput::removed; false when unknown).
+  bool Removed(int u, int v) const {
+    return in_.removed != nullptr && InImage(u, v) && in_.removed->width == width() &&
+           in_.removed->height == height() &&
+           in_.removed->data[static_cast<size_t>(v) * width() + u] != 0;
+  }
   // Depth in metres (0: invalid or outside).
   double Z(int u, int v) const {
     if (u < 0 || v < 0 || u >= width() || v >= height()) return 0;
@@ -310,6 +317,8 @@ struct FeatureTracker::Impl {
   double ViewAgreement(const FrameImages& img, const config::CameraModel& k,
                        const Iso3& X_CO) const;
   std::vector<const View*> NearestKeyframes(const Eigen::Matrix3d& R_CO, int n) const;
+  // The n pool keyframes nearest to X_CO in pose: rotation in degrees plus translation in mm.
+  std::vector<const View*> NearestKeyframesInPose(const Iso3& X_CO, int n) const;
   void MaybeAddKeyframe(const FrameImages& img, View* cur, TrackResult* r,
                         FeatureTrackerStats* stats);
 
@@ -657,6 +666,11 @@ double FeatureTracker::Impl::ViewAgreement(const FrameImages& img, const config:
       const bool in_mask = img.InMask(u, v);
       // Hidden: something not the object's (a finger) nearer than the point.
       if (!in_mask && z > 0 && z < p.z() - tol) continue;
+      // view_neutral_removed: off the image, or where the segmentation removed the hand (the
+      // object may lie there, cut off the mask): neither for nor against.
+      if (!in_mask && opt.view_neutral_removed() && (!img.InImage(u, v) || img.Removed(u, v))) {
+        continue;
+      }
       ++judged;
       if (in_mask && z > 0 && std::abs(z - p.z()) <= tol) ++agree;
     }
@@ -675,6 +689,23 @@ std::vector<const View*> FeatureTracker::Impl::NearestKeyframes(const Eigen::Mat
   std::vector<const View*> out;
   for (int i = 0; i < n && i < static_cast<int>(by_angle.size()); ++i) {
     out.push_back(&pool[by_angle[i].second]);
+  }
+  return out;
+}
+
+std::vector<const View*> FeatureTracker::Impl::NearestKeyframesInPose(const Iso3& X_CO,
+                                                                      int n) const {
+  std::vector<std::pair<double, int>> by_distance;
+  for (size_t i = 0; i < pool.size(); ++i) {
+    const Iso3 X_CK = pool[i].T_OC.inverse();
+    by_distance.emplace_back(RotationAngle(X_CO.linear(), X_CK.linear()) / kDegToRad +
+                                 1e3 * (X_CO.translation() - X_CK.translation()).norm(),
+                             static_cast<int>(i));
+  }
+  std::sort(by_distance.begin(), by_distance.end());
+  std::vector<const View*> out;
+  for (int i = 0; i < n && i < static_cast<int>(by_distance.size()); ++i) {
+    out.push_back(&pool[by_distance[i].second]);
   }
   return out;
 }
@@ -1098,7 +1129,48 @@ TrackResult FeatureTracker::Impl::Track(const TrackerInput& in, FeatureTrackerSt
     }
     frame_corrs = std::move(corrs);
   }
-  if (!ok && lost && opt.relocalise_extrapolate() && have_lost_velocity) {
+  // Through a loss, the prediction: the last velocity carried on over the lost frames
+  // (relocalise_extrapolate), else the last tracked pose.
+  Iso3 X_lost_pred = X_CO_prev;
+  if (lost && opt.relocalise_extrapolate() && have_lost_velocity) {
+    for (int i = 0; i <= std::min(frames_since_tracked, 30); ++i)
+      X_lost_pred = V_lost * X_lost_pred;
+  }
+  const auto near_prediction = [&](const Iso3& X) {
+    return RotationAngle(X.linear(), X_lost_pred.linear()) <=
+               opt.relocalise_near_rotation_deg() * kDegToRad &&
+           (X.translation() - X_lost_pred.translation()).norm() <=
+               opt.relocalise_near_translation_m();
+  };
+  const bool near_views = lost && opt.relocalise_near_views();
+  if (!ok && near_views) {
+    // The views next to the last tracked one: ratio-test matches (no gate: the object turned
+    // while it was lost), first those the prediction explains with hypotheses near it (a low
+    // bar), then any hypothesis on all of them (a high bar).
+    std::vector<Corr> all;
+    for (const View* k : NearestKeyframesInPose(X_CO_prev, opt.relocalise_near_keyframes())) {
+      MatchRatio(cur, *k, &all);
+    }
+    if (have_prev) MatchRatio(cur, prev, &all);
+    std::vector<Corr> gated;
+    const double g2 = opt.relocalise_near_gate_m() * opt.relocalise_near_gate_m();
+    for (const Corr& c : all) {
+      if ((X_lost_pred * c.p_O - c.p_C).squaredNorm() < g2) gated.push_back(c);
+    }
+    r.matches = static_cast<int>(all.size());
+    ok =
+        Ransac(gated, opt.relocalise_ransac_iterations(), &rng, &X_CO, &inliers, near_prediction) &&
+        static_cast<int>(inliers.size()) >= opt.relocalise_near_min_inliers();
+    if (ok) {
+      frame_corrs = gated;
+    } else {
+      ok = Ransac(all, opt.relocalise_ransac_iterations(), &rng, &X_CO, &inliers) &&
+           static_cast<int>(inliers.size()) >= opt.relocalise_far_min_inliers();
+      if (ok) frame_corrs = all;
+    }
+    relocalised = ok;
+  }
+  if (!ok && lost && !near_views && opt.relocalise_extrapolate() && have_lost_velocity) {
     // Where the hand has turned it since: the last velocity carried on over the lost frames.
     Iso3 X_on = X_CO_prev;
     for (int i = 0; i <= std::min(frames_since_tracked, 30); ++i) X_on = V_lost * X_on;
@@ -1113,7 +1185,7 @@ TrackResult FeatureTracker::Impl::Track(const TrackerInput& in, FeatureTrackerSt
     relocalised = ok;
     if (ok) frame_corrs = corrs;
   }
-  if (!ok && lost) {
+  if (!ok && lost && !near_views) {
     // Seen again where it was lost (the common case: a finger passed, the mask failed): the
     // keyframes nearest the last tracked pose, a gate three times as wide around it.
     std::vector<Corr> corrs;
@@ -1132,7 +1204,9 @@ TrackResult FeatureTracker::Impl::Track(const TrackerInput& in, FeatureTrackerSt
     for (const View& k : pool) MatchRatio(cur, k, &corrs);
     r.matches = static_cast<int>(corrs.size());
     ok = Ransac(corrs, opt.relocalise_ransac_iterations(), &rng, &X_CO, &inliers) &&
-         static_cast<int>(inliers.size()) >= opt.relocalise_min_inliers();
+         static_cast<int>(inliers.size()) >= (!near_views || near_prediction(X_CO)
+                                                  ? opt.relocalise_min_inliers()
+                                                  : opt.relocalise_far_min_inliers());
     relocalised = ok;
   }
   r.match_ms = ms_since(t0);

@@ -18,6 +18,9 @@ struct TrackerInput {
   const image::Rgb8* color = nullptr;
   const image::Depth16* depth = nullptr;  // millimetres, 0 = invalid
   const image::Mask8* mask = nullptr;     // the object (nonzero); null = no mask (lost)
+  // Pixels the segmentation removed as the hand's (nonzero; null: none known): the view check
+  // (view_neutral_removed) judges no point that lands there.
+  const image::Mask8* removed = nullptr;
   config::CameraModel camera;
 };
 

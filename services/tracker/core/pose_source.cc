@@ -61,6 +61,7 @@ std::optional<Eigen::Isometry3d> TrackerPoseSource::Estimate(const PoseInput& in
   in.color = input.color;
   in.depth = input.depth;
   in.mask = input.mask;
+  in.removed = input.removed;
   in.camera = input.camera;
   last_ = tracker_.Track(in);
   if (last_.status == TrackStatus::kLost) return std::nullopt;

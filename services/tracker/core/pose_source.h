@@ -21,6 +21,7 @@ struct PoseInput {
   const image::Rgb8* color = nullptr;
   const image::Depth16* depth = nullptr;
   const image::Mask8* mask = nullptr;
+  const image::Mask8* removed = nullptr;  // removed as the hand's (TrackerInput::removed)
   config::CameraModel camera;
 };
 

@@ -291,7 +291,7 @@ Segmentation::Segmentation(const config::SegmentationOptions& options,
 }
 
 image::Mask8 Segmentation::Segment(const image::Depth16& depth, const sim::JointVector& q,
-                                   SegmentationStats* stats_out) {
+                                   SegmentationStats* stats_out, image::Mask8* removed) {
   if (depth.width != camera_.width_px || depth.height != camera_.height_px ||
       depth.data.size() != static_cast<size_t>(depth.width) * depth.height) {
     throw image::ImageError(
@@ -347,6 +347,17 @@ image::Mask8 Segmentation::Segment(const image::Depth16& depth, const sim::Joint
       if (labels_[i] != 0 && keep[labels_[i] - 1]) {
         mask.data[i] = 255;
         ++stats.object_px;
+      }
+    }
+  }
+  if (removed != nullptr) {
+    removed->width = depth.width;
+    removed->height = depth.height;
+    removed->data.assign(depth.data.size(), 0);
+    for (int v = roi_.v0; v < roi_.v1; ++v) {
+      for (int u = roi_.u0; u < roi_.u1; ++u) {
+        const size_t i = static_cast<size_t>(v) * depth.width + u;
+        if (removed_[i]) removed->data[i] = 255;
       }
     }
   }

@@ -38,10 +38,12 @@ class Segmentation {
   Segmentation(const config::SegmentationOptions& options, const config::CameraModel& camera,
                const Eigen::Isometry3d& X_WC, const sim::HandModel* hand);
 
-  // The mask (255: object) of `depth` with the hand at joints `q`.
+  // The mask (255: object) of `depth` with the hand at joints `q`. `removed` (optional): 255
+  // where a pixel was removed as the hand's or as a flying pixel (what the object may lie
+  // under: the tracker's view check judges no point there).
   // @throws image::ImageError when depth's size is not the camera's
   image::Mask8 Segment(const image::Depth16& depth, const sim::JointVector& q,
-                       SegmentationStats* stats = nullptr);
+                       SegmentationStats* stats = nullptr, image::Mask8* removed = nullptr);
 
   void Reset() { previous_ = image::Mask8{}; }
 

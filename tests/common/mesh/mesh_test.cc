@@ -274,6 +274,23 @@ TEST_F(ObjectLibraryFileTest, LoadsAPathCentredAndScaledOnlyWhenAsked) {
   EXPECT_EQ(scaled.texture_seed, own_units.texture_seed);
 }
 
+TEST_F(ObjectLibraryFileTest, TheTextureSeedIsTheFilesNotItsPaths) {
+  // The same mesh by two paths (another checkout, a relative or absolute name) looks the same;
+  // another mesh looks different.
+  const TriangleMesh box = Box(Eigen::Vector3f(2, 4, 8));
+  const std::string a = (dir_ / "a.ply").string();
+  std::filesystem::create_directories(dir_ / "elsewhere");
+  const std::string b = (dir_ / "elsewhere" / "b.ply").string();
+  SaveMeshPly(a, box);
+  SaveMeshPly(b, box);
+  const std::string c = (dir_ / "c.ply").string();
+  SaveMeshPly(c, Box(Eigen::Vector3f(2, 4, 9)));
+  EXPECT_EQ(MakeObject(a).texture_seed, MakeObject(b).texture_seed);
+  EXPECT_EQ(MakeObject(a).texture_seed,
+            MakeObject((dir_ / "elsewhere" / ".." / "a.ply").string()).texture_seed);
+  EXPECT_NE(MakeObject(a).texture_seed, MakeObject(c).texture_seed);
+}
+
 TEST_F(ObjectLibraryFileTest, ABadFileIsAMeshErrorNamingIt) {
   const std::string path = Write("garbage.dat", std::string("\x01\x02\x03 not a mesh"));
   try {

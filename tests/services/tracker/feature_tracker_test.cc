@@ -33,9 +33,12 @@ config::Rig TestRig() {
   return config::LoadRig(std::string(AURORA_TEST_CONFIG_DIR) + "/rig_calibration.pbtxt");
 }
 
-// Tracks the whole sequence with the true mask; `edit` may change frame i's mask first.
-TrackRun TrackSequence(const SimSequenceOptions& so, const std::string& options_text = "",
-                       const std::function<void(int, image::Mask8*)>& edit = nullptr) {
+// Tracks the whole sequence with the true mask; `edit` may change frame i's mask first, and
+// `edit_removed` may also give the pixels taken to be the hand's (TrackerInput::removed).
+TrackRun TrackSequence(
+    const SimSequenceOptions& so, const std::string& options_text = "",
+    const std::function<void(int, image::Mask8*)>& edit = nullptr,
+    const std::function<void(int, image::Mask8*, image::Mask8*)>& edit_removed = nullptr) {
   const config::Rig rig = TestRig();
   config::FeatureTrackerOptions options;
   config::ParseConfigText(options_text, "feature_tracker.pbtxt", &options);
@@ -48,10 +51,13 @@ TrackRun TrackSequence(const SimSequenceOptions& so, const std::string& options_
     seq.Next(&f, &q);
     image::Mask8 mask = f.mask;
     if (edit) edit(i, &mask);
+    image::Mask8 removed{mask.width, mask.height, std::vector<uint8_t>(mask.data.size(), 0)};
+    if (edit_removed) edit_removed(i, &mask, &removed);
     TrackerInput in;
     in.color = &f.color;
     in.depth = &f.depth;
     in.mask = &mask;
+    in.removed = &removed;
     in.camera = rig.camera;
     run.results.push_back(dut.Track(in));
     run.truth.push_back(f.X_CO);
@@ -381,6 +387,95 @@ TEST(FeatureTrackerTest, RelocalisedPoseIsCheckedAgainstTheView) {
   EXPECT_FALSE(strict.results[55].pool_keyframe_added);
   EXPECT_GE(strict.stats.relocalisations_refused, 1);
   EXPECT_GT(strict.lost, run.lost);
+}
+
+// view_neutral_removed: the relocalisation frame's mask loses its left 40 % to a "finger"
+// (the hand's pixels, TrackerInput::removed). The right pose's points that land there count
+// against it without the option (refused), neither way with it (accepted, on target);
+// the same cut not marked as the hand's still counts against.
+TEST(FeatureTrackerTest, ViewCheckIsNeutralWherePixelsWereRemovedAsTheHand) {
+  SimSequenceOptions so;
+  so.segments = {{sim::Axis::kPosZ, 2}};
+  const auto cut = [](bool mark) {
+    return [mark](int i, image::Mask8* m, image::Mask8* removed) {
+      if (i >= 40 && i < 55) std::fill(m->data.begin(), m->data.end(), 0);
+      if (i != 55) return;
+      int u0 = m->width, u1 = -1;
+      for (int v = 0; v < m->height; ++v) {
+        for (int u = 0; u < m->width; ++u) {
+          if (m->data[static_cast<size_t>(v) * m->width + u] == 0) continue;
+          u0 = std::min(u0, u);
+          u1 = std::max(u1, u);
+        }
+      }
+      const int mid = u0 + 2 * (u1 - u0) / 5;
+      for (int v = 0; v < m->height; ++v) {
+        for (int u = 0; u < mid; ++u) {
+          const size_t k = static_cast<size_t>(v) * m->width + u;
+          if (m->data[k] == 0) continue;
+          m->data[k] = 0;
+          if (mark) removed->data[k] = 255;
+        }
+      }
+    };
+  };
+  // The bar between what the right pose reaches with and without the option (0.42 / 0.27 when
+  // written; on the full mask it passes 0.6: RelocalisedPoseIsCheckedAgainstTheView).
+  const std::string check = "relocalise_min_view_agreement: 0.35 relocalise_min_inliers: 15 ";
+  const TrackRun against = TrackSequence(so, check, nullptr, cut(true));
+  const TrackRun neutral =
+      TrackSequence(so, check + "view_neutral_removed: true", nullptr, cut(true));
+  const TrackRun unmarked =
+      TrackSequence(so, check + "view_neutral_removed: true", nullptr, cut(false));
+  Report("cube +z, frame 55 cut 40 % as the hand's, neutral", neutral);
+  std::printf(
+      "view agreement at frame 55: against %.3f (refused %d), neutral %.3f, unmarked %.3f\n",
+      against.results[55].view_agreement, against.results[55].view_refused ? 1 : 0,
+      neutral.results[55].view_agreement, unmarked.results[55].view_agreement);
+  ASSERT_EQ(neutral.results[55].status, TrackStatus::kRecovered);
+  EXPECT_GE(neutral.results[55].view_agreement, 0.35);
+  EXPECT_LE(Quantile(neutral.errors.rot_deg, 1.0), 5.0);
+  EXPECT_LE(Quantile(neutral.errors.trans_mm, 1.0), 5.0);
+  // Without the option the same right pose is refused; the unmarked cut agrees as little.
+  EXPECT_TRUE(against.results[55].view_refused);
+  EXPECT_EQ(against.results[55].status, TrackStatus::kLost);
+  EXPECT_LT(against.results[55].view_agreement, 0.35);
+  EXPECT_TRUE(unmarked.results[55].view_refused);
+  EXPECT_LT(unmarked.results[55].view_agreement, neutral.results[55].view_agreement - 0.1);
+}
+
+// relocalise_near_views: after the mask is gone for 25 frames while the cube turns (25 deg),
+// the views next to the last tracked one relocalise it with the predicted pose as the prior
+// (on target). The bars are the near and far ones: with no hypothesis counted as near (a
+// 0.1 deg bound) and a far bar above any count, the frame stays lost.
+TEST(FeatureTrackerTest, RelocalisesAgainstTheViewsNextToTheLastTrackedOne) {
+  SimSequenceOptions so;
+  so.segments = {{sim::Axis::kPosZ, 3}};
+  const auto hide = [](int i, image::Mask8* m) {
+    if (i >= 40 && i < 65) std::fill(m->data.begin(), m->data.end(), 0);
+  };
+  const std::string near =
+      "relocalise_near_views: true relocalise_extrapolate: true relocalise_near_min_inliers: 12 ";
+  const TrackRun run = TrackSequence(so, near, hide);
+  Report("cube +z, no mask for frames 40-64, near views", run);
+  ASSERT_EQ(run.results[65].status, TrackStatus::kRecovered);
+  EXPECT_EQ(run.stats.relocalisations, 1);
+  EXPECT_EQ(run.lost, 25);
+  EXPECT_LE(Quantile(run.errors.rot_deg, 1.0), 5.0);
+  EXPECT_LE(Quantile(run.errors.trans_mm, 1.0), 5.0);
+  const TrackRun again = TrackSequence(so, near, hide);
+  ASSERT_EQ(again.results.size(), run.results.size());
+  for (size_t i = 0; i < run.results.size(); ++i) {
+    ASSERT_TRUE(again.results[i].X_CO.isApprox(run.results[i].X_CO, 0)) << i;
+  }
+  const TrackRun none =
+      TrackSequence(so,
+                    near +
+                        "relocalise_near_rotation_deg: 0.1 relocalise_near_translation_m: 0.0001 "
+                        "relocalise_far_min_inliers: 10000",
+                    hide);
+  EXPECT_EQ(none.results[65].status, TrackStatus::kLost);
+  EXPECT_EQ(none.stats.relocalisations, 0);
 }
 
 TEST(FeatureTrackerTest, TexturelessVariantIsReported) {

@@ -76,6 +76,29 @@ TEST_F(SegmentationTest, MaskIsTheObjectNotTheHandNorTheBackground) {
   EXPECT_EQ(stats.object_px, Count(mask));
 }
 
+// The pixels removed as the hand's go out beside the mask (the tracker's view check judges
+// no object point there): on the hand, never on the mask, as many as the stats count at least.
+TEST_F(SegmentationTest, ReportsThePixelsItRemovedAsTheHands) {
+  Make();
+  const sim::JointVector q = hand_.HoldJoints();
+  const SyntheticFrame f = Scene(q);
+  SegmentationStats stats;
+  image::Mask8 removed;
+  const image::Mask8 mask = dut_->Segment(f.depth, q, &stats, &removed);
+  ASSERT_EQ(removed.width, f.depth.width);
+  ASSERT_EQ(removed.height, f.depth.height);
+  EXPECT_EQ(Overlap(removed, mask), 0);
+  EXPECT_GE(Count(removed), stats.hand_px);
+  EXPECT_LE(Count(removed), stats.hand_px + stats.flying_px);
+  // Mostly the hand's pixels (the margin takes some of the object's next to a finger).
+  EXPECT_GT(Overlap(removed, f.hand_true), Count(removed) / 2);
+  // The same frame without a hand model removes nothing as the hand's.
+  Segmentation no_hand(options_, rig_.camera, rig_.X_WC, nullptr);
+  SegmentationStats stats_no_hand;
+  no_hand.Segment(f.depth, q, &stats_no_hand, &removed);
+  EXPECT_EQ(Count(removed), stats_no_hand.flying_px);
+}
+
 TEST_F(SegmentationTest, HandRemovalUsesTheReportedJoints) {
   const sim::JointVector q = MovedThumb();
   const SyntheticFrame f = Scene(q);
