@@ -698,7 +698,7 @@ std::vector<const View*> FeatureTracker::Impl::NearestKeyframesInPose(const Iso3
   std::vector<std::pair<double, int>> by_distance;
   for (size_t i = 0; i < pool.size(); ++i) {
     const Iso3 X_CK = pool[i].T_OC.inverse();
-    by_distance.emplace_back(RotationAngle(X_CO.linear(), X_CK.linear()) / kDegToRad +
+    by_distance.emplace_back(RotationAngle(X_CO.linear(), X_CK.linear()) / DegToRad(1.0) +
                                  1e3 * (X_CO.translation() - X_CK.translation()).norm(),
                              static_cast<int>(i));
   }
@@ -1138,7 +1138,7 @@ TrackResult FeatureTracker::Impl::Track(const TrackerInput& in, FeatureTrackerSt
   }
   const auto near_prediction = [&](const Iso3& X) {
     return RotationAngle(X.linear(), X_lost_pred.linear()) <=
-               opt.relocalise_near_rotation_deg() * kDegToRad &&
+               DegToRad(opt.relocalise_near_rotation_deg()) &&
            (X.translation() - X_lost_pred.translation()).norm() <=
                opt.relocalise_near_translation_m();
   };
