@@ -54,24 +54,30 @@ FaultSpec FaultSpecFromEnvironment() {
 }
 
 FaultInjector::FaultInjector(const FaultSpec& spec, const std::string& salt)
-    : spec_(spec), rng_(spec.seed ^ std::hash<std::string>()(salt)) {}
+    : spec_(spec), salt_(salt) {}
 
 std::vector<FaultInjector::Message> FaultInjector::Apply(const std::string& channel,
                                                          const void* data, int size) {
   std::uniform_real_distribution<double> u(0, 1);
+  auto it = rng_by_channel_.find(channel);
+  if (it == rng_by_channel_.end()) {
+    const uint64_t stream = spec_.seed ^ std::hash<std::string>()(salt_ + "\n" + channel);
+    it = rng_by_channel_.emplace(channel, std::mt19937_64(stream)).first;
+  }
+  std::mt19937_64& rng = it->second;
   const auto* b = static_cast<const uint8_t*>(data);
   Message msg{channel, std::vector<uint8_t>(b, b + size)};
   std::vector<Message> out;
-  if (u(rng_) < spec_.drop) {
+  if (u(rng) < spec_.drop) {
     ++dropped_;
     return out;  // a held message waits for the next publication
   }
-  if (u(rng_) < spec_.reorder && held_.empty()) {
+  if (u(rng) < spec_.reorder && held_.empty()) {
     ++reordered_;
     held_.push_back(std::move(msg));
     return out;
   }
-  const bool twice = u(rng_) < spec_.duplicate;
+  const bool twice = u(rng) < spec_.duplicate;
   out.push_back(msg);
   if (twice) {
     ++duplicated_;

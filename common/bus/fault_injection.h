@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <random>
 #include <string>
 #include <vector>
@@ -12,7 +13,10 @@ namespace aurora::bus {
 // Faults injected on a bus's publications, for tests of the rig's robustness (the fault
 // tests, `faults` label): each message is dropped with probability `drop`, else published
 // twice with probability `duplicate`, else held back and published after the next one with
-// probability `reorder`. Seeded: the same publications meet the same faults.
+// probability `reorder`. Seeded, one stream per channel: the k-th publication on a channel
+// meets the same fault in every run, however the process's channels interleave (with one
+// stream for all, the keyframes a 10 % drop hit depended on the frames' timing, and one run
+// in ~40 lost none of them).
 struct FaultSpec {
   double drop = 0;
   double duplicate = 0;
@@ -47,7 +51,8 @@ class FaultInjector {
 
  private:
   FaultSpec spec_;
-  std::mt19937_64 rng_;
+  std::string salt_;
+  std::map<std::string, std::mt19937_64> rng_by_channel_;
   std::vector<Message> held_;  // a message waiting to go out after the next one
   int64_t dropped_ = 0, duplicated_ = 0, reordered_ = 0;
 };

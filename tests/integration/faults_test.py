@@ -72,9 +72,10 @@ class FaultsTest(unittest.TestCase):
 
     def test_ten_percent_dropped_on_every_channel(self):
         s = self.check("drop10")
-        # Messages were lost, and something was recovered. (Which path depends on which
-        # publications the seeded drops hit, and that on the frames' timing: a keyframe asked
-        # for again in most runs, but one run in ~40 loses none of its ~36 keyframes.)
+        # Messages were lost, and something was recovered. (Each channel has its own seeded
+        # stream of faults, so the k-th keyframe meets the same fate in every run: with seed 1
+        # some of the ~36 keyframes are dropped and asked for again. With one stream for all
+        # channels it depended on the frames' timing, and one run in ~40 lost none.)
         self.assertGreater(s.counter("tracker", "frames_missing") or 0, 0, s.summary)
         recovered = sum(s.counter(svc, c) or 0 for svc, c in [
             ("fusion", "keyframes_requested"), ("planner", "commands_resent"), ("planner", "cloud_requests"),

@@ -3,8 +3,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <lcm/lcm-cpp.hpp>
+#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -66,6 +68,27 @@ TEST(FaultInjectorTest, DropsDuplicatesAndReordersAtTheConfiguredRatesSeeded) {
     for (const auto& m : other.Apply("C", &byte, 1)) order_c += static_cast<char>(m.bytes[0]);
   }
   EXPECT_NE(order_a, order_c);  // each process its own stream
+}
+
+// The k-th publication on a channel meets the same fault whatever else the process
+// publishes in between (a keyframe's fate must not depend on how many poses went before it).
+TEST(FaultInjectorTest, EachChannelMeetsTheSameFaultsHoweverTheChannelsInterleave) {
+  FaultSpec spec;
+  spec.drop = 0.1;
+  spec.seed = 5;
+  FaultInjector alone(spec, "tracker"), mixed(spec, "tracker");
+  std::mt19937 interleave(11);
+  std::vector<bool> kept_alone, kept_mixed;
+  for (int i = 0; i < 2000; ++i) {
+    const uint8_t byte = static_cast<uint8_t>(i);
+    kept_alone.push_back(!alone.Apply("KEYFRAME", &byte, 1).empty());
+    for (int k = static_cast<int>(interleave() % 5); k > 0; --k) mixed.Apply("POSE", &byte, 1);
+    kept_mixed.push_back(!mixed.Apply("KEYFRAME", &byte, 1).empty());
+  }
+  EXPECT_EQ(kept_alone, kept_mixed);
+  EXPECT_GT(mixed.dropped(), alone.dropped());  // the poses were dropped too
+  const long lost = std::count(kept_alone.begin(), kept_alone.end(), false);
+  EXPECT_NEAR(lost / 2000.0, 0.1, 0.02);
 }
 
 TEST(FaultInjectorTest, ABusWithFaultsDropsOnPublishAndCountsIt) {
