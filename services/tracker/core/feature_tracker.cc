@@ -678,29 +678,14 @@ double FeatureTracker::Impl::ViewAgreement(const FrameImages& img, const config:
   return judged == 0 ? -1 : static_cast<double>(agree) / judged;
 }
 
-std::vector<const View*> FeatureTracker::Impl::NearestKeyframes(const Eigen::Matrix3d& R_CO,
-                                                                int n) const {
-  std::vector<std::pair<double, int>> by_angle;
-  for (size_t i = 0; i < pool.size(); ++i) {
-    by_angle.emplace_back(RotationAngle(R_CO, pool[i].T_OC.linear().transpose()),
-                          static_cast<int>(i));
-  }
-  std::sort(by_angle.begin(), by_angle.end());
-  std::vector<const View*> out;
-  for (int i = 0; i < n && i < static_cast<int>(by_angle.size()); ++i) {
-    out.push_back(&pool[by_angle[i].second]);
-  }
-  return out;
-}
+namespace {
 
-std::vector<const View*> FeatureTracker::Impl::NearestKeyframesInPose(const Iso3& X_CO,
-                                                                      int n) const {
+// The n keyframes of `pool` with the smallest `distance` (ties by pool index).
+template <class Distance>
+std::vector<const View*> Nearest(const std::vector<View>& pool, int n, Distance distance) {
   std::vector<std::pair<double, int>> by_distance;
   for (size_t i = 0; i < pool.size(); ++i) {
-    const Iso3 X_CK = pool[i].T_OC.inverse();
-    by_distance.emplace_back(RotationAngle(X_CO.linear(), X_CK.linear()) / DegToRad(1.0) +
-                                 1e3 * (X_CO.translation() - X_CK.translation()).norm(),
-                             static_cast<int>(i));
+    by_distance.emplace_back(distance(pool[i]), static_cast<int>(i));
   }
   std::sort(by_distance.begin(), by_distance.end());
   std::vector<const View*> out;
@@ -708,6 +693,24 @@ std::vector<const View*> FeatureTracker::Impl::NearestKeyframesInPose(const Iso3
     out.push_back(&pool[by_distance[i].second]);
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<const View*> FeatureTracker::Impl::NearestKeyframes(const Eigen::Matrix3d& R_CO,
+                                                                int n) const {
+  return Nearest(pool, n,
+                 [&](const View& k) { return RotationAngle(R_CO, k.T_OC.linear().transpose()); });
+}
+
+std::vector<const View*> FeatureTracker::Impl::NearestKeyframesInPose(const Iso3& X_CO,
+                                                                      int n) const {
+  // Degrees plus millimetres.
+  return Nearest(pool, n, [&](const View& k) {
+    const Iso3 X_CK = k.T_OC.inverse();
+    return RotationAngle(X_CO.linear(), X_CK.linear()) / DegToRad(1.0) +
+           1e3 * (X_CO.translation() - X_CK.translation()).norm();
+  });
 }
 
 bool FeatureTracker::Impl::AgreesWithNearestKeyframe(const View& cur, const Iso3& X_CO,
